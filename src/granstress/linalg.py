@@ -1,0 +1,159 @@
+"""Rank decisions with explicit tolerances, null spaces, symmetric-tensor coordinates.
+
+Every rank decision in granstress goes through :func:`decide_rank`, which returns
+a :class:`RankDecision` recording the tolerance used and the singular-value gap it
+relied on (smallest singular value kept, largest dropped). Matrices passed here are
+dimensionless (see :mod:`granstress.equilibrium`), so the rule
+
+    rank = #{ s_i > rtol * max(s_max, 1) },   rtol = RANK_RTOL = 1e-8
+
+is independent of units. A decision is *clear* when the gap ratio
+``kept_min / dropped_max`` exceeds ``1 / sqrt(rtol)`` (or nothing was dropped or kept).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Default relative tolerance of every rank decision.
+RANK_RTOL = 1e-8
+
+
+@dataclass(frozen=True)
+class RankDecision:
+    """Outcome of a rank decision.
+
+    Attributes
+    ----------
+    what : str
+        Which matrix it was about.
+    rank : int
+        The rank decided.
+    size : int
+        min(m, n) of the matrix.
+    tolerance : float
+        Absolute threshold on singular values.
+    kept_min : float or None
+        Smallest singular value counted as non-zero.
+    dropped_max : float or None
+        Largest singular value counted as zero.
+    """
+
+    what: str
+    rank: int
+    size: int
+    tolerance: float
+    kept_min: float | None
+    dropped_max: float | None
+
+    @property
+    def gap_ratio(self) -> float:
+        """kept_min / dropped_max (inf when nothing was dropped or nothing kept)."""
+        if self.kept_min is None or self.dropped_max is None or self.dropped_max == 0:
+            return float("inf")
+        return self.kept_min / self.dropped_max
+
+    @property
+    def clear(self) -> bool:
+        """Whether the gap is wide (ratio above 1/sqrt(RANK_RTOL))."""
+        return self.gap_ratio > 1.0 / np.sqrt(RANK_RTOL)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        r = self.gap_ratio
+        return {
+            "what": self.what,
+            "rank": self.rank,
+            "size": self.size,
+            "tolerance": self.tolerance,
+            "smallest_kept": self.kept_min,
+            "largest_dropped": self.dropped_max,
+            "gap_ratio": None if not np.isfinite(r) else r,
+            "clear": self.clear,
+        }
+
+
+def decide_rank(svals: np.ndarray, what: str, size: int, rtol: float = RANK_RTOL) -> RankDecision:
+    """Decide a rank from singular values (descending)."""
+    s = np.asarray(svals, dtype=float)
+    smax = float(s[0]) if s.size else 0.0
+    tol = rtol * max(smax, 1.0)
+    r = int(np.count_nonzero(s > tol))
+    kept = float(s[r - 1]) if r > 0 else None
+    # singular values beyond len(s) (rectangular matrices) are exact zeros
+    dropped = float(s[r]) if r < s.size else (0.0 if r < size else None)
+    return RankDecision(what, r, size, tol, kept, dropped)
+
+
+@dataclass(frozen=True)
+class Subspaces:
+    """Row/column null spaces of a matrix with the rank decision used."""
+
+    decision: RankDecision
+    right_null: np.ndarray  # (n, n - r), orthonormal columns
+    left_null: np.ndarray  # (m, m - r), orthonormal columns
+    range_: np.ndarray  # (m, r) orthonormal basis of the column space
+
+
+def subspaces(A: np.ndarray, what: str, rtol: float = RANK_RTOL) -> Subspaces:
+    """Full SVD of a dense matrix and its four fundamental subspaces."""
+    A = np.asarray(A)
+    m, n = A.shape
+    if m == 0 or n == 0:
+        dec = RankDecision(what, 0, 0, 0.0, None, None)
+        return Subspaces(dec, np.eye(n), np.eye(m), np.zeros((m, 0)))
+    U, s, Vh = np.linalg.svd(A, full_matrices=True)
+    dec = decide_rank(s, what, min(m, n), rtol)
+    r = dec.rank
+    return Subspaces(dec, Vh[r:].conj().T, U[:, r:], U[:, :r])
+
+
+def sym_basis(d: int) -> np.ndarray:
+    """Frobenius-orthonormal basis of symmetric d x d matrices, shape (D, d, d).
+
+    Order: diagonal (11, 22[, 33]) then off-diagonal (12[, 13, 23]) scaled by 1/sqrt(2).
+    """
+    out = []
+    for i in range(d):
+        e = np.zeros((d, d))
+        e[i, i] = 1.0
+        out.append(e)
+    for i in range(d):
+        for j in range(i + 1, d):
+            e = np.zeros((d, d))
+            e[i, j] = e[j, i] = 1.0 / np.sqrt(2.0)
+            out.append(e)
+    return np.array(out)
+
+
+def to_mandel(S: np.ndarray) -> np.ndarray:
+    """Coordinates of the symmetric part of S (..., d, d) in :func:`sym_basis`."""
+    S = np.asarray(S)
+    d = S.shape[-1]
+    B = sym_basis(d)
+    return np.einsum("pij,...ij->...p", B, S)
+
+
+def from_mandel(v: np.ndarray, d: int) -> np.ndarray:
+    """Symmetric matrices from Mandel coordinates (..., D)."""
+    return np.einsum("pij,...p->...ij", sym_basis(d), np.asarray(v))
+
+
+def orth(A: np.ndarray, what: str = "basis", rtol: float = RANK_RTOL) -> tuple[np.ndarray, RankDecision]:
+    """Orthonormal basis of the column space of A with its rank decision."""
+    A = np.asarray(A)
+    if A.size == 0:
+        return np.zeros((A.shape[0], 0)), RankDecision(what, 0, 0, 0.0, None, None)
+    U, s, _ = np.linalg.svd(A, full_matrices=False)
+    dec = decide_rank(s, what, min(A.shape), rtol)
+    return U[:, : dec.rank], dec
+
+
+def complement(B: np.ndarray, dim: int) -> np.ndarray:
+    """Orthonormal basis of the orthogonal complement of the columns of B in R^dim."""
+    if B.shape[1] == 0:
+        return np.eye(dim)
+    U, _, _ = np.linalg.svd(B, full_matrices=True)
+    return U[:, B.shape[1] :]
