@@ -29,9 +29,7 @@ from .linalg import sym_basis
 REAL_ROOT_TOL = 1e-6
 
 
-def continuum_operator(
-    k: np.ndarray, N: np.ndarray, T: np.ndarray, d: int
-) -> np.ndarray:
+def continuum_operator(k: np.ndarray, N: np.ndarray, T: np.ndarray, d: int) -> np.ndarray:
     """Q(k), shape (d + nN + nT, D).
 
     Parameters

@@ -117,8 +117,12 @@ class EquilibriumOperator:
             vh.append(np.where(mh, th[:, comp], 0.0))
             ce.append(col_contact)
         return _Blocks(
-            np.concatenate(rows_g), np.concatenate(rows_h), np.concatenate(cc),
-            np.concatenate(vg), np.concatenate(vh), np.concatenate(ce),
+            np.concatenate(rows_g),
+            np.concatenate(rows_h),
+            np.concatenate(cc),
+            np.concatenate(vg),
+            np.concatenate(vh),
+            np.concatenate(ce),
         )
 
     def _assemble(

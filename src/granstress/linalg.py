@@ -141,7 +141,9 @@ def from_mandel(v: np.ndarray, d: int) -> np.ndarray:
     return np.einsum("pij,...p->...ij", sym_basis(d), np.asarray(v))
 
 
-def orth(A: np.ndarray, what: str = "basis", rtol: float = RANK_RTOL) -> tuple[np.ndarray, RankDecision]:
+def orth(
+    A: np.ndarray, what: str = "basis", rtol: float = RANK_RTOL
+) -> tuple[np.ndarray, RankDecision]:
     """Orthonormal basis of the column space of A with its rank decision."""
     A = np.asarray(A)
     if A.size == 0:

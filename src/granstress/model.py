@@ -335,7 +335,14 @@ class PeriodicArray:
         off[idx] = -off[idx]
         nrm[idx] = -nrm[idx]
         return PeriodicArray(
-            self.lattice, self.names, self.centers, bet, off, pts, nrm, self.friction,
+            self.lattice,
+            self.names,
+            self.centers,
+            bet,
+            off,
+            pts,
+            nrm,
+            self.friction,
             self.description,
         )
 
@@ -354,8 +361,13 @@ class PeriodicArray:
         Sinv = np.linalg.inv(S.astype(float))
         # integer translations t (in old lattice coords) inside the supercell:
         # fractional coords of t in the new basis are t @ Sinv, in [0, 1).
-        rng = [range(int(np.floor(min(0, S[:, i].min() * d))) - 1,
-                     int(np.ceil(max(0, S[:, i].max() * d))) + 2) for i in range(d)]
+        rng = [
+            range(
+                int(np.floor(min(0, S[:, i].min() * d))) - 1,
+                int(np.ceil(max(0, S[:, i].max() * d))) + 2,
+            )
+            for i in range(d)
+        ]
         grid = np.array(np.meshgrid(*rng, indexing="ij")).reshape(d, -1).T
         frac = grid @ Sinv
         inside = np.all((frac > -1e-9) & (frac < 1 - 1e-9), axis=1)
@@ -380,8 +392,15 @@ class PeriodicArray:
             nrm.append(self.normals)
             fr.append(self.friction)
         return PeriodicArray(
-            new_lat, names, centers, np.array(bet), np.array(off), np.concatenate(pts),
-            np.concatenate(nrm), np.concatenate(fr), self.description,
+            new_lat,
+            names,
+            centers,
+            np.array(bet),
+            np.array(off),
+            np.concatenate(pts),
+            np.concatenate(nrm),
+            np.concatenate(fr),
+            self.description,
         )
 
 
@@ -410,7 +429,9 @@ class ArrayBuilder:
         self.description = description
         self._names: list[str] = []
         self._centers: list[Sequence[float]] = []
-        self._contacts: list[tuple[str, str, Sequence[int], Sequence[float], Sequence[float], bool]] = []
+        self._contacts: list[
+            tuple[str, str, Sequence[int], Sequence[float], Sequence[float], bool]
+        ] = []
 
     def add_grain(self, name: str, center: Sequence[float]) -> None:
         """Add a grain with its centre in cell 0."""
