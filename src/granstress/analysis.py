@@ -151,7 +151,7 @@ class PeriodicAnalysis:
     def isotropic_supported(self) -> bool:
         """Whether the isotropic stress lies in the supported subspace."""
         self._need()
-        return self.isotropic_residual < np.sqrt(self.rtol)
+        return bool(self.isotropic_residual < np.sqrt(self.rtol))
 
     @property
     def allowed_stresses(self) -> np.ndarray:
@@ -169,7 +169,11 @@ class PeriodicAnalysis:
     def rank_decisions(self) -> list[RankDecision]:
         """Every rank decision taken, with its singular-value gap."""
         self._need()
-        return [self._e0.decision, self._dec_extra, self._dec_stress]
+        out = [self._e0.decision, self._dec_extra, self._dec_stress]
+        if self.extra_zero_modes.shape[1]:
+            _ = self._differential_mandel
+            out.append(self._dec_T)
+        return out
 
     @property
     def class_(self) -> str:
@@ -300,7 +304,7 @@ class PeriodicAnalysis:
             "spheres": int(np.count_nonzero(a.is_sphere)),
             "rank": self.rank,
             "local_self_stresses": self.local_self_stresses,
-            "isotropic_supported": self.isotropic_supported,
+            "isotropic_supported": bool(self.isotropic_supported),
             "isotropic_residual": self.isotropic_residual,
             "differential_equations": self.differential_equations.tolist(),
             "rank_decisions": [r.to_dict() for r in self.rank_decisions],

@@ -95,8 +95,12 @@ class Characteristics2D:
 
 
 def _canonical(t: np.ndarray) -> np.ndarray:
+    """Unit vector of the line through t with angle in [0, pi) (angles within 1e-9
+    of pi are folded to 0)."""
     t = t / np.linalg.norm(t)
     ang = np.arctan2(t[1], t[0]) % np.pi
+    if np.pi - ang < 1e-9:
+        ang = 0.0
     return np.array([np.cos(ang), np.sin(ang)])
 
 

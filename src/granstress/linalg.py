@@ -47,6 +47,7 @@ class RankDecision:
     tolerance: float
     kept_min: float | None
     dropped_max: float | None
+    rtol: float = RANK_RTOL
 
     @property
     def gap_ratio(self) -> float:
@@ -57,8 +58,8 @@ class RankDecision:
 
     @property
     def clear(self) -> bool:
-        """Whether the gap is wide (ratio above 1/sqrt(RANK_RTOL))."""
-        return self.gap_ratio > 1.0 / np.sqrt(RANK_RTOL)
+        """Whether the gap is wide (ratio above 1/sqrt(rtol))."""
+        return bool(self.gap_ratio > 1.0 / np.sqrt(self.rtol))
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
@@ -71,6 +72,7 @@ class RankDecision:
             "smallest_kept": self.kept_min,
             "largest_dropped": self.dropped_max,
             "gap_ratio": None if not np.isfinite(r) else r,
+            "rtol": self.rtol,
             "clear": self.clear,
         }
 
@@ -84,7 +86,7 @@ def decide_rank(svals: np.ndarray, what: str, size: int, rtol: float = RANK_RTOL
     kept = float(s[r - 1]) if r > 0 else None
     # singular values beyond len(s) (rectangular matrices) are exact zeros
     dropped = float(s[r]) if r < s.size else (0.0 if r < size else None)
-    return RankDecision(what, r, size, tol, kept, dropped)
+    return RankDecision(what, r, size, tol, kept, dropped, rtol)
 
 
 @dataclass(frozen=True)
@@ -102,7 +104,7 @@ def subspaces(A: np.ndarray, what: str, rtol: float = RANK_RTOL) -> Subspaces:
     A = np.asarray(A)
     m, n = A.shape
     if m == 0 or n == 0:
-        dec = RankDecision(what, 0, 0, 0.0, None, None)
+        dec = RankDecision(what, 0, 0, 0.0, None, None, rtol)
         return Subspaces(dec, np.eye(n), np.eye(m), np.zeros((m, 0)))
     U, s, Vh = np.linalg.svd(A, full_matrices=True)
     dec = decide_rank(s, what, min(m, n), rtol)
@@ -147,7 +149,7 @@ def orth(
     """Orthonormal basis of the column space of A with its rank decision."""
     A = np.asarray(A)
     if A.size == 0:
-        return np.zeros((A.shape[0], 0)), RankDecision(what, 0, 0, 0.0, None, None)
+        return np.zeros((A.shape[0], 0)), RankDecision(what, 0, 0, 0.0, None, None, rtol)
     U, s, _ = np.linalg.svd(A, full_matrices=False)
     dec = decide_rank(s, what, min(A.shape), rtol)
     return U[:, : dec.rank], dec

@@ -36,6 +36,16 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _as_float(value, name: str, shape: tuple[int, int]) -> np.ndarray:
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(name, "must be numbers") from None
+    if a.shape != shape:
+        raise InputError(name, f"must have shape {shape}")
+    return a
+
+
 def _finite(name: str, a: np.ndarray) -> None:
     if not np.all(np.isfinite(a)):
         raise InputError(name, "must contain finite numbers (no NaN or inf)")
@@ -84,7 +94,10 @@ class PeriodicArray:
     _index: dict[str, int] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        lat = np.asarray(self.lattice, dtype=float)
+        try:
+            lat = np.asarray(self.lattice, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError("lattice", "must be d lattice vectors of d numbers") from None
         if lat.ndim != 2 or lat.shape[0] != lat.shape[1] or lat.shape[0] not in (2, 3):
             raise InputError("lattice", "must be d lattice vectors of length d, d = 2 or 3")
         d = lat.shape[0]
@@ -102,32 +115,36 @@ class PeriodicArray:
             if nm in seen:
                 raise InputError(f"grains[{i}].name", f"duplicate grain name {nm!r}")
             seen[nm] = i
-        cen = np.asarray(self.centers, dtype=float).reshape(len(names), -1)
-        if cen.shape[1] != d:
-            raise InputError("grains[].center", f"must have length {d}")
+        cen = _as_float(self.centers, "grains[].center", (len(names), d))
         _finite("grains[].center", cen)
         C = len(self.between)
         if C == 0:
             raise InputError("contacts", "at least one contact is required")
-        bet = np.asarray(self.between, dtype=np.int64).reshape(C, 2)
+        try:
+            bet = np.asarray(self.between).reshape(C, 2)
+        except ValueError:
+            raise InputError("contacts[].between", "must be pairs of grains") from None
+        if not np.issubdtype(bet.dtype, np.integer):
+            raise InputError("contacts[].between", "must be grain indices")
         off = np.asarray(self.offsets)
         if off.shape != (C, d):
             raise InputError("contacts[].offset", f"must be {d} integers")
-        if not np.all(np.equal(np.mod(off, 1), 0)):
+        if off.dtype == bool or not np.issubdtype(off.dtype, np.number):
             raise InputError("contacts[].offset", "must be integers")
+        if not np.all(np.isfinite(off)) or not np.all(np.equal(np.mod(off, 1), 0)):
+            bad = int(np.flatnonzero(~np.all(np.equal(np.mod(off, 1), 0), axis=1))[0])
+            raise InputError(f"contacts[{bad}].offset", "must be integers")
         off = off.astype(np.int64)
-        pts = np.asarray(self.points, dtype=float)
-        nrm = np.asarray(self.normals, dtype=float)
-        if pts.shape != (C, d):
-            raise InputError("contacts[].point", f"must have length {d}")
-        if nrm.shape != (C, d):
-            raise InputError("contacts[].normal", f"must have length {d}")
-        _finite("contacts[].point", pts)
-        _finite("contacts[].normal", nrm)
-        if np.any((bet < 0) | (bet >= len(names))):
-            raise InputError("contacts[].between", "unknown grain index")
+        pts = _as_float(self.points, "contacts[].point", (C, d))
+        nrm = _as_float(self.normals, "contacts[].normal", (C, d))
+        for c in range(C):
+            _finite(f"contacts[{c}].point", pts[c])
+            _finite(f"contacts[{c}].normal", nrm[c])
+        for c in range(C):
+            for side in (0, 1):
+                if not 0 <= bet[c, side] < len(names):
+                    raise InputError(f"contacts[{c}].between[{side}]", "unknown grain index")
         nn = np.linalg.norm(nrm, axis=1)
-        scale = float(abs(np.linalg.det(lat))) ** (1.0 / d)
         for c in range(C):
             if nn[c] <= 1e-12:
                 raise InputError(f"contacts[{c}].normal", "must not be the zero vector")
@@ -135,7 +152,10 @@ class PeriodicArray:
                 raise InputError(
                     f"contacts[{c}]", "a grain cannot touch itself in its own cell (offset 0)"
                 )
-        fr = np.asarray(self.friction, dtype=bool).reshape(C)
+        fr_raw = np.asarray(self.friction)
+        if fr_raw.shape != (C,) or fr_raw.dtype != bool:
+            raise InputError("contacts[].friction", f"must be {C} booleans")
+        fr = fr_raw
         object.__setattr__(self, "lattice", _readonly(lat))
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "centers", _readonly(cen))
@@ -145,7 +165,6 @@ class PeriodicArray:
         object.__setattr__(self, "normals", _readonly(nrm / nn[:, None]))
         object.__setattr__(self, "friction", _readonly(fr))
         object.__setattr__(self, "_index", seen)
-        del scale
 
     # ------------------------------------------------------------------ basics
     @property

@@ -1,0 +1,378 @@
+"""``granstress analyze FILE [--json] [--rtol X]``: k = 0 and first-order analysis.
+
+The default output is a readable summary (rich tables): counts, class, the allowed
+stresses and constitutive equations, the characteristic (ray) directions, the
+differential law and the rank decisions with their singular-value gaps. ``--json``
+prints :meth:`~granstress.analysis.PeriodicAnalysis.to_dict` instead.
+
+The whole output is built before anything is written, so a failure leaves standard
+output empty. Every failure raises a :class:`~granstress.errors.GranstressError`
+(turned into a one-line message and exit code 2 by :func:`granstress.cli.main`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any, TypeVar
+
+import numpy as np
+from rich import box
+from rich.console import Console, RenderableType
+from rich.table import Table
+from rich.text import Text
+
+from ..analysis import PeriodicAnalysis, analyze
+from ..errors import AnalysisError, GranstressError
+from ..io import load_array
+from ..linalg import RANK_RTOL, RankDecision
+
+_T = TypeVar("_T")
+
+#: One-line meaning of every class, shown next to it.
+CLASS_MEANING = {
+    "GL": "linear constitutive law: d supported stresses, the isotropic one not among them",
+    "FPA": "fixed principal axes: d supported stresses including the isotropic one",
+    "DL": "every symmetric stress supported; differential constitutive law at first order",
+    "mixed": "d < stress dimension < d(d+1)/2",
+    "hyperstatic": "more unknowns than equations",
+    "hypostatic": "fewer unknowns than equations",
+    "degenerate": "fewer than d supported stresses",
+}
+
+_AXES = "xyz"
+
+
+# ---------------------------------------------------------------------- parser
+def _rtol(text: str) -> float:
+    """argparse type of ``--rtol``: a number in (0, 1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (0.0 < value < 1.0):  # also rejects nan
+        raise argparse.ArgumentTypeError(f"must be positive and below 1, got {text!r}")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``analyze`` sub-command.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The object returned by ``ArgumentParser.add_subparsers``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The new sub-parser.
+    """
+    p = subparsers.add_parser(
+        "analyze",
+        help="supported stresses, constitutive law and class of a periodic array",
+        description="Analyse a periodic array at k = 0 and at first order in k: "
+        "self-stresses, supported stresses, constitutive equations, class and "
+        "characteristic (ray) directions.",
+    )
+    p.add_argument(
+        "file",
+        metavar="FILE",
+        help="array file (JSON, or TOML with a .toml suffix); '-' reads JSON from standard input",
+    )
+    p.add_argument("--json", action="store_true", help="print the machine-readable report (JSON)")
+    p.add_argument(
+        "--rtol",
+        type=_rtol,
+        default=RANK_RTOL,
+        metavar="X",
+        help=f"relative tolerance of every rank decision, 0 < X < 1 (default {RANK_RTOL:g})",
+    )
+    p.set_defaults(func=run)
+    return p
+
+
+def _guarded(what: str, fn: Callable[[], _T]) -> _T:
+    """Run ``fn``; errors outside the GranstressError family become AnalysisError."""
+    try:
+        return fn()
+    except GranstressError:
+        raise
+    except Exception as exc:
+        detail = " ".join(str(exc).split()) or type(exc).__name__
+        raise AnalysisError(f"{what} failed ({type(exc).__name__}: {detail})") from exc
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``granstress analyze``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``file``, ``json`` and ``rtol``.
+
+    Returns
+    -------
+    int
+        0 on success (errors are raised as GranstressError).
+    """
+    array = load_array(args.file)
+    an = _guarded("analysis", lambda: analyze(array, rtol=args.rtol))
+    if args.json:
+        text = _guarded("writing the report", lambda: json_report(an))
+    else:
+        text = _guarded("writing the summary", lambda: summary(an, source=args.file))
+    sys.stdout.write(text)
+    sys.stdout.flush()
+    return 0
+
+
+# ---------------------------------------------------------------------- JSON
+def _jsonable(obj: Any) -> Any:
+    """``json.dumps`` fallback for numpy scalars and arrays."""
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"Object of type {type(obj).__name__} is not JSON serializable")
+
+
+def json_report(an: PeriodicAnalysis) -> str:
+    """The ``--json`` report: ``an.to_dict()`` as indented JSON with a final newline.
+
+    Raises
+    ------
+    AnalysisError
+        If the report holds non-finite numbers (which JSON cannot represent).
+    """
+    report = an.to_dict()
+    try:
+        return json.dumps(report, indent=2, allow_nan=False, default=_jsonable) + "\n"
+    except ValueError as exc:
+        raise AnalysisError(f"the report contains non-finite numbers ({exc})") from exc
+
+
+# ---------------------------------------------------------------------- summary
+def _num(v: float, digits: int = 4) -> str:
+    """Fixed-point entry with the round-off noise shown as 0."""
+    v = float(v)
+    if abs(v) < 0.5 * 10.0**-digits:
+        v = 0.0
+    return f"{v: .{digits}f}"
+
+
+def _sci(v: float | None) -> str:
+    if v is None:
+        return "-"
+    if not math.isfinite(v):
+        return "inf" if v > 0 else str(v)
+    return f"{v:.1e}"
+
+
+def matrix_text(m: np.ndarray, digits: int = 4) -> str:
+    """A small matrix as aligned rows ``[ a  b ]`` (plain text)."""
+    m = np.atleast_2d(np.asarray(m, dtype=float))
+    cells = [[_num(v, digits) for v in row] for row in m]
+    width = max(len(c) for row in cells for c in row)
+    return "\n".join("[" + " ".join(c.rjust(width) for c in row) + " ]" for row in cells)
+
+
+def _heading(title: str) -> Text:
+    return Text(f"\n{title}", style="bold")
+
+
+def _table(*, show_header: bool = True) -> Table:
+    return Table(box=box.SIMPLE, show_header=show_header, pad_edge=True)
+
+
+def _counts(an: PeriodicAnalysis) -> list[RenderableType]:
+    a = an.array
+    d = a.dimension
+    D = d * (d + 1) // 2
+    spheres = int(np.count_nonzero(a.is_sphere))
+    rough = int(np.count_nonzero(a.friction))
+    t = _table(show_header=False)
+    t.add_column("quantity", style="bold", no_wrap=True)
+    t.add_column("value", justify="right", no_wrap=True)
+    t.add_column("note", style="dim")
+    t.add_row("dimension", str(d), "")
+    t.add_row("grains", str(a.n_grains), f"{spheres} sphere(s) without torque balance")
+    t.add_row("contacts", str(a.n_contacts), f"{rough} with perfect friction")
+    t.add_row("coordination z", f"{a.coordination:.4g}", "contacts per grain")
+    t.add_row("minimal coordination z_m", f"{a.minimal_coordination:.4g}", "(d^2+d)/d'")
+    t.add_row("unknowns", str(an.unknowns), "contact force components")
+    t.add_row("equations", str(an.equations), "force and torque balance")
+    t.add_row("rank of E(0)", str(an.rank), "")
+    t.add_row("self-stresses", str(an.self_stresses), f"{an.local_self_stresses} local")
+    extra = an.zero_modes - d
+    t.add_row("zero modes", str(an.zero_modes), f"{d} translations + {extra} more")
+    t.add_row("stress dimension", str(an.stress_dimension), f"of {D}")
+    iso = "yes" if an.isotropic_supported else "no"
+    t.add_row("isotropic stress supported", iso, f"residual {an.isotropic_residual:.2e}")
+    cls = an.class_
+    t.add_row(Text("class", style="bold"), Text(cls, style="bold"), CLASS_MEANING.get(cls, ""))
+    return [_heading("Counts (per cell)"), t]
+
+
+def _matrices(title: str, label: str, mats: np.ndarray, empty: str) -> list[RenderableType]:
+    if len(mats) == 0:
+        return [_heading(title), Text(f"  {empty}")]
+    t = _table(show_header=False)
+    t.add_column("name", style="bold", no_wrap=True)
+    t.add_column("matrix", no_wrap=True)
+    for j, m in enumerate(mats, start=1):
+        t.add_row(f"{label}_{j}", matrix_text(m))
+    return [_heading(title), t]
+
+
+def _characteristics(an: PeriodicAnalysis) -> list[RenderableType]:
+    a = an.array
+    out: list[RenderableType] = [_heading("Characteristic (ray) directions")]
+    if an.class_ in ("hyperstatic", "hypostatic"):
+        out.append(Text("  not defined (unknowns != equations)"))
+        return out
+    ch = an.characteristics if a.dimension == 2 else None
+    if ch is not None:
+        if len(ch.rays):
+            # show t = (cos a, sin a) with the angle a in [0, 180): rays have no sign
+            angles = sorted(round(float(x), 3) % 180.0 for x in ch.angles_deg)
+            t = _table()
+            t.add_column("ray", justify="right", no_wrap=True)
+            t.add_column("direction t", no_wrap=True)
+            t.add_column("angle (deg)", justify="right", no_wrap=True)
+            for i, ang in enumerate(angles, start=1):
+                r = np.radians(ang)
+                t.add_row(str(i), f"({_num(np.cos(r))}, {_num(np.sin(r))})", f"{ang:.3f}")
+            out.append(t)
+        else:
+            out.append(Text("  none (no real characteristic)"))
+        n_real = len(ch.rays)
+        if ch.hyperbolic:
+            kind = f"hyperbolic: {n_real} real characteristic direction(s)"
+        elif n_real == 0:
+            kind = f"elliptic: no real characteristics ({ch.complex_roots} complex roots)"
+        else:
+            kind = (
+                f"partly elliptic: {n_real} real characteristic direction(s), "
+                f"{ch.complex_roots} complex root(s)"
+            )
+        out.append(Text(f"  type (degree {ch.degree} in k): {kind}"))
+        return out
+    form = an.characteristic_form
+    if form is None:
+        out.append(Text("  none (force balance and the law do not form a square system)"))
+        return out
+    terms = form.get("terms", {})
+    poly = " ".join(f"{c:+.4f} {m}" for m, c in terms.items()) or "0"
+    out.append(Text(f"  characteristic form of degree {form.get('degree')}: det Q(k) = {poly}"))
+    if "fit_residual" in form:
+        out.append(Text(f"  (fit residual {form['fit_residual']:.1e})", style="dim"))
+    return out
+
+
+def _differential(an: PeriodicAnalysis) -> list[RenderableType]:
+    T = an.differential_equations
+    if len(T) == 0:
+        return []
+    d = an.array.dimension
+    t = _table(show_header=False)
+    t.add_column("name", style="bold", no_wrap=True)
+    t.add_column("matrix", no_wrap=True)
+    for j in range(len(T)):
+        for b in range(d):
+            t.add_row(f"T_{j + 1},{_AXES[b]}", matrix_text(T[j, b]))
+    return [_heading("Differential law: sum_b d/dx_b (T_jb : sigma) = 0"), t]
+
+
+def _rank_table(decisions: Iterable[RankDecision], rtol: float) -> list[RenderableType]:
+    t = _table()
+    t.add_column("matrix", ratio=1, min_width=16)
+    for name in ("rank", "tolerance", "kept min", "dropped max", "gap", "clear"):
+        t.add_column(name, justify="right", no_wrap=True)
+    for dec in decisions:
+        t.add_row(
+            dec.what,
+            f"{dec.rank}/{dec.size}",
+            _sci(dec.tolerance),
+            _sci(dec.kept_min),
+            _sci(dec.dropped_max),
+            _sci(dec.gap_ratio),
+            "yes" if dec.clear else Text("NO", style="bold yellow"),
+        )
+    return [_heading(f"Rank decisions (rtol {rtol:g})"), t]
+
+
+def _note_lines(notes: Any) -> list[str]:
+    if notes is None:
+        return []
+    if isinstance(notes, str):
+        return [notes] if notes.strip() else []
+    if isinstance(notes, Mapping):
+        return [f"{k}: {v}" for k, v in notes.items()]
+    if isinstance(notes, Iterable):
+        return [str(n) for n in notes]
+    return [str(notes)]
+
+
+def summary(an: PeriodicAnalysis, source: str = "", console: Console | None = None) -> str:
+    """The readable summary of an analysis, rendered to a string.
+
+    Parameters
+    ----------
+    an : PeriodicAnalysis
+        A computed analysis.
+    source : str
+        Where the array came from (shown in the heading).
+    console : rich.console.Console, optional
+        Console whose settings (width, colour) are used; by default one on
+        standard output, which emits no colour codes when that is not a terminal.
+
+    Returns
+    -------
+    str
+        The rendered text, ready to be written at once.
+    """
+    con = console if console is not None else Console(highlight=False)
+    a = an.array
+    head = Text("granstress analyze", style="bold")
+    if source:
+        head.append(f"  {source}")
+    parts: list[RenderableType] = [head]
+    if a.description:
+        parts.append(Text(a.description, style="italic"))
+    parts += _counts(an)
+    parts += _matrices(
+        "Allowed stresses (Frobenius-orthonormal basis)", "sigma", an.allowed_stresses, "none"
+    )
+    parts += _matrices(
+        "Constitutive equations N_j : sigma = 0",
+        "N",
+        an.constitutive_equations,
+        "none (every symmetric stress is supported)",
+    )
+    parts += _characteristics(an)
+    parts += _differential(an)
+    parts += _rank_table(an.rank_decisions, an.rtol)
+    parts.append(
+        Text(f"  first-order force balance check: {an.force_balance_check:.1e} (relative)")
+    )
+    for dec in an.rank_decisions:
+        if not dec.clear:
+            parts.append(
+                Text(
+                    f"  warning: the rank decision on {dec.what} has a narrow singular-value "
+                    f"gap (ratio {_sci(dec.gap_ratio)}); the result depends on --rtol",
+                    style="yellow",
+                )
+            )
+    notes = _note_lines(getattr(an, "closed_form_notes", None))
+    if notes:
+        parts.append(_heading("Notes"))
+        parts.extend(Text(f"  {line}") for line in notes)
+    with con.capture() as cap:
+        for part in parts:
+            con.print(part)
+    return cap.get()
