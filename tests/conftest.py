@@ -30,7 +30,7 @@ def load_example(name: str) -> PeriodicArray:
 
 def random_triangular(rng: np.random.Generator, tilt: float = 0.3) -> PeriodicArray:
     """One aspherical frictionless grain on a randomly distorted triangular lattice."""
-    base = np.array([[1.0, 0.0], [0.5, np.sqrt(3) / 2]])
+    base = np.array([[1.0, 0.0], [-0.5, np.sqrt(3) / 2]])
     lat = base @ (np.eye(2) + 0.2 * rng.normal(size=(2, 2))).T
     b = ArrayBuilder(lat)
     b.add_grain("A", [0.0, 0.0])

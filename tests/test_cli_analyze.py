@@ -158,18 +158,15 @@ def test_summary_3d_form(capsys: pytest.CaptureFixture[str]) -> None:
     assert "FPA" in out and "kx ky kz" in out and "N_3" in out
 
 
-def test_closed_form_notes_shown_when_present(
-    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_closed_form_notes_name_the_paper_equation(capsys: pytest.CaptureFixture[str]) -> None:
+    """The summary compares the paper's closed form with the engine; --json carries it."""
     path = str(example("triangular-frictionless"))
     rc, out, _ = run_main(["analyze", path], capsys)
-    assert rc == 0 and "Notes" not in out
-    monkeypatch.setattr(
-        PeriodicAnalysis, "closed_form_notes", ["rays from the closed form agree"], raising=False
-    )
-    rc, out, _ = run_main(["analyze", path], capsys)
-    assert rc == 0
-    assert "Notes" in out and "rays from the closed form agree" in out
+    assert rc == 0 and "Notes" in out and "closed form" in out
+    rc, out, _ = run_main(["analyze", path, "--json"], capsys)
+    cf = json.loads(out)["closed_form"]
+    assert cf["kind"] == "triangular"
+    assert cf["agrees"] is True and cf["distance"] < 1e-8
 
 
 def test_stdin_dash(tmp_path: Path) -> None:

@@ -26,6 +26,7 @@ from rich.table import Table
 from rich.text import Text
 
 from ..analysis import PeriodicAnalysis, analyze
+from ..closedforms import closed_form_report
 from ..errors import AnalysisError, GranstressError
 from ..io import load_array
 from ..linalg import RANK_RTOL, RankDecision
@@ -121,10 +122,12 @@ def run(args: argparse.Namespace) -> int:
     """
     array = load_array(args.file)
     an = _guarded("analysis", lambda: analyze(array, rtol=args.rtol))
+    cf = _guarded("closed-form check", lambda: closed_form_report(array, rtol=args.rtol))
     if args.json:
-        text = _guarded("writing the report", lambda: json_report(an))
+        text = _guarded("writing the report", lambda: json_report(an, closed_form=cf))
     else:
-        text = _guarded("writing the summary", lambda: summary(an, source=args.file))
+        notes = closed_form_notes(cf)
+        text = _guarded("writing the summary", lambda: summary(an, source=args.file, notes=notes))
     sys.stdout.write(text)
     sys.stdout.flush()
     return 0
@@ -140,8 +143,22 @@ def _jsonable(obj: Any) -> Any:
     raise TypeError(f"Object of type {type(obj).__name__} is not JSON serializable")
 
 
-def json_report(an: PeriodicAnalysis) -> str:
-    """The ``--json`` report: ``an.to_dict()`` as indented JSON with a final newline.
+def closed_form_notes(cf: Mapping | None) -> list[str]:
+    """Plain-language lines comparing the paper's closed form with the engine."""
+    if not cf or cf.get("kind") is None:
+        return []
+    lines = [f"closed form ({cf['kind']}, {cf.get('paper_equation')}): {cf.get('note', '')}"]
+    if cf.get("distance") is not None:
+        lines.append(
+            f"closed form rank {cf.get('rank')} (paper's count {cf.get('expected_rank')}), "
+            f"subspace distance to the engine's N: {cf['distance']:.1e}"
+        )
+    return lines
+
+
+def json_report(an: PeriodicAnalysis, closed_form: Mapping | None = None) -> str:
+    """The ``--json`` report: ``an.to_dict()`` (plus ``closed_form`` when given) as
+    indented JSON with a final newline.
 
     Raises
     ------
@@ -149,6 +166,8 @@ def json_report(an: PeriodicAnalysis) -> str:
         If the report holds non-finite numbers (which JSON cannot represent).
     """
     report = an.to_dict()
+    if closed_form is not None:
+        report["closed_form"] = dict(closed_form)
     try:
         return json.dumps(report, indent=2, allow_nan=False, default=_jsonable) + "\n"
     except ValueError as exc:
@@ -317,7 +336,12 @@ def _note_lines(notes: Any) -> list[str]:
     return [str(notes)]
 
 
-def summary(an: PeriodicAnalysis, source: str = "", console: Console | None = None) -> str:
+def summary(
+    an: PeriodicAnalysis,
+    source: str = "",
+    console: Console | None = None,
+    notes: Any = None,
+) -> str:
     """The readable summary of an analysis, rendered to a string.
 
     Parameters
@@ -368,7 +392,7 @@ def summary(an: PeriodicAnalysis, source: str = "", console: Console | None = No
                     style="yellow",
                 )
             )
-    notes = _note_lines(getattr(an, "closed_form_notes", None))
+    notes = _note_lines(notes)
     if notes:
         parts.append(_heading("Notes"))
         parts.extend(Text(f"  {line}") for line in notes)
