@@ -356,15 +356,15 @@ def test_nothing_half_written(
 ) -> None:
     """A failure late in building the output leaves stdout empty."""
 
-    def late_failure(self):
+    def late_failure(*_args):
         raise InputError("closed_form_notes", "cannot be shown")
 
     if as_json:
         monkeypatch.setattr(PeriodicAnalysis, "to_dict", late_failure)
     else:
-        monkeypatch.setattr(
-            PeriodicAnalysis, "closed_form_notes", property(late_failure), raising=False
-        )
+        import granstress.cli.analyze as analyze_cli
+
+        monkeypatch.setattr(analyze_cli, "_note_lines", late_failure)
     argv = ["analyze", str(example("honeycomb-frictional"))] + (["--json"] if as_json else [])
     rc, out, err = run_main(argv, capsys)
     assert (rc, out) == (2, "")
