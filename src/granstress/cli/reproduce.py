@@ -1,0 +1,64 @@
+"""``granstress reproduce``: recompute every claim of the paper and write a report.
+
+Writes ``DIR/report.html`` (self-contained), ``DIR/report.md`` with
+``DIR/figures/*.png`` and ``DIR/results.json``. Exit code 0 when every section
+passes, 1 when some claim fails (the report is still written), 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
+    return v
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``reproduce`` sub-command."""
+    p = subparsers.add_parser(
+        "reproduce",
+        help="recompute the paper's claims and write an HTML/Markdown report",
+        description="Recompute every claim of Ball & Grinev with granstress and write "
+        "DIR/report.html (self-contained), DIR/report.md with DIR/figures/*.png and "
+        "DIR/results.json. Exit code 0 when every section passes, 1 when some claim "
+        "fails (the report is still written), 2 on bad input.",
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default="granstress-report",
+        help="report folder (default: ./granstress-report); replaced if it holds a "
+        "previous report, refused if it holds anything else",
+    )
+    p.add_argument("--quick", action="store_true", help="smaller ensembles and slabs (under 30 s)")
+    p.add_argument(
+        "--seed", type=_seed, default=2024, metavar="S", help="base random seed (default 2024)"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress output on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command; returns the exit code."""
+    from ..report import build_report
+
+    result = build_report(args.out, quick=args.quick, seed=args.seed, progress=not args.no_progress)
+    n_fail = sum(not s.passed for s in result.sections)
+    if n_fail:
+        print(
+            f"granstress reproduce: {n_fail} of {len(result.sections)} sections FAIL; "
+            f"report in {result.out}",
+            file=sys.stderr,
+        )
+        return 1
+    print(f"granstress reproduce: all {len(result.sections)} sections pass; report in "
+          f"{result.out}", file=sys.stderr)  # fmt: skip
+    return 0
