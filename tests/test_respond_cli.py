@@ -208,3 +208,20 @@ def test_plot_and_summary(capsys, tri_file, tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "residual" in out and "measured" in out and "predicted" in out
     assert err == ""  # no progress display when stderr is not a terminal
+
+
+def test_growing_modes_are_warned_about(capsys, tmp_path, tri_file):
+    """A slab whose layer transfer amplifies some wavenumber gets a plain warning on
+    stderr and in the JSON; a stable slab gets none."""
+    from granstress.generators import generate
+
+    unstable = tmp_path / "unstable.json"
+    unstable.write_text(dumps_array(generate("triangular", seed=3)))
+    rc, out, err = run(capsys, str(unstable), "--width", "60", "--depth", "40", "--json")
+    assert rc == 0
+    d = json.loads(out)
+    assert d["conditioning"]["amplification"] > 1e3
+    assert d["warnings"] and "grow with depth" in d["warnings"][0]
+    assert "granstress: warning:" in err
+    d = run_json(capsys, tri_file, "--width", "60", "--depth", "40")
+    assert d["warnings"] == []

@@ -41,7 +41,6 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import linear_sum_assignment
 
 from .equilibrium import EquilibriumOperator
 from .errors import AnalysisError, InputError
@@ -541,6 +540,8 @@ def _track(prev: np.ndarray, new: np.ndarray) -> np.ndarray:
         out[: len(new)] = new
         return out
     cost = np.abs(prev[valid][:, None] - new[None, :])
+    from scipy.optimize import linear_sum_assignment  # lazy: slow import
+
     r, c = linear_sum_assignment(cost)
     used = set()
     for i, j in zip(r, c, strict=True):

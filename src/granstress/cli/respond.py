@@ -305,6 +305,10 @@ def run(args: argparse.Namespace) -> int:
             t0 = time.perf_counter()
             _plot(resp, args.plot)
             timings["plot"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    notes = _mode_warnings(array, depth, layer_v, report.get("conditioning") or {})
+    timings["dispersion"] = time.perf_counter() - t0
+    report["warnings"] = notes
     timings["total"] = time.perf_counter() - t_start
     report["timings"] = {**report["timings"], **timings}
     if args.json:
@@ -313,7 +317,35 @@ def run(args: argparse.Namespace) -> int:
         text = summary(report)
     sys.stdout.write(text)
     sys.stdout.flush()
+    for line in notes:
+        print(f"granstress: warning: {line}", file=sys.stderr)
     return 0
+
+
+#: Warn when some slab mode grows by more than this factor over the depth.
+GROWTH_WARNING = 1e3
+
+
+def _mode_warnings(array: Any, depth: int, layer_v: list[int], conditioning: dict) -> list[str]:
+    """Warnings from the Bloch dispersion along the depth (2D): growing modes that
+    dominate a slab of this depth, or layers that are singular on their own.
+
+    When the solver measured the layer transfer of every wavenumber of the slab
+    (``amplification`` in its conditioning) and it stays below ``GROWTH_WARNING``,
+    nothing can dominate and the dispersion is not sampled.
+    """
+    if array.dimension != 2:
+        return []
+    amp = conditioning.get("amplification")
+    if amp is not None and np.isfinite(amp) and amp < GROWTH_WARNING:
+        return []
+    from ..dispersion import warnings as mode_warnings
+
+    layer = tuple(layer_v) if layer_v else (1, 0)
+    try:
+        return list(mode_warnings(array, depth, threshold=GROWTH_WARNING, layer=layer))
+    except GranstressError as exc:
+        return [f"the dispersion along the depth could not be computed: {exc}"]
 
 
 def _plot(resp: Any, path: str) -> None:
