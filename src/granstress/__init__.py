@@ -7,6 +7,7 @@ Layers: :mod:`~granstress.model` -> :mod:`~granstress.equilibrium` ->
 from .analysis import PeriodicAnalysis, analyze
 from .errors import AnalysisError, GranstressError, InputError, SingularSystemError
 from .model import ArrayBuilder, PeriodicArray
+from .slab import Slab, build_slab
 
 __all__ = [
     "AnalysisError",
@@ -16,6 +17,8 @@ __all__ = [
     "PeriodicAnalysis",
     "PeriodicArray",
     "SingularSystemError",
+    "Slab",
     "analyze",
+    "build_slab",
 ]
 __version__ = "0.1.0"

@@ -27,8 +27,14 @@ DENSE_LIMIT = 400
 
 
 @dataclass(frozen=True)
-class _Blocks:
-    """COO pieces of E: (row, col, value_g, value_h) where value_h gets the phase."""
+class CellPattern:
+    """COO pieces of E for one cell: the entries of every contact column on its
+    first grain g (``rows_g``, ``vals_g``) and on its second grain h (``rows_h``,
+    ``vals_h``, which carry the Bloch phase of the contact ``contact_of_entry``).
+
+    Finite systems (slabs) are assembled by replicating this pattern with index
+    arithmetic over the cells.
+    """
 
     rows_g: np.ndarray
     rows_h: np.ndarray
@@ -66,8 +72,13 @@ class EquilibriumOperator:
         start[ns] = a.n_grains * d + nt * np.arange(len(ns))
         return start
 
+    @property
+    def cell_pattern(self) -> CellPattern:
+        """The COO pattern of one cell (see :class:`CellPattern`)."""
+        return self._blocks
+
     @cached_property
-    def _blocks(self) -> _Blocks:
+    def _blocks(self) -> CellPattern:
         a = self.array
         d = a.dimension
         C = a.n_contacts
@@ -116,7 +127,7 @@ class EquilibriumOperator:
             vg.append(np.where(mg, tg[:, comp], 0.0))
             vh.append(np.where(mh, th[:, comp], 0.0))
             ce.append(col_contact)
-        return _Blocks(
+        return CellPattern(
             np.concatenate(rows_g),
             np.concatenate(rows_h),
             np.concatenate(cc),

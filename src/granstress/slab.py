@@ -302,7 +302,7 @@ class CellPattern:
 def _cell_pattern(cell: PeriodicArray, n_lat: int) -> tuple[CellPattern, dict]:
     """Pattern of the cell array (basis already (L..., M)) and per-contact geometry."""
     op = EquilibriumOperator(cell)
-    b = op._blocks  # COO pattern of one cell (row, col, value for both ends)
+    b = op.cell_pattern  # COO pattern of one cell (row, col, value for both ends)
     off = cell.offsets
     nv = off[:, -1]
     nl = off[:, :n_lat]
