@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import load_example
 
 from granstress.analysis import analyze
 from granstress.errors import InputError, SingularSystemError
@@ -15,23 +13,8 @@ from granstress.response import plot_network
 from granstress.slab import build_slab, layer_basis
 from granstress.solve import fourier_layers, solve
 
-SPEC = Path(__file__).resolve().parents[2] / "shared" / "spec" / "examples"
-
 
 # ---------------------------------------------------------------- arrays
-def spec(name: str) -> PeriodicArray:
-    path = SPEC / f"{name}.json"
-    if not path.exists():
-        pytest.skip(f"spec example {name} not available")
-    j = json.loads(path.read_text())
-    b = ArrayBuilder(j["lattice"])
-    for g in j["grains"]:
-        b.add_grain(g["name"], g["center"])
-    for c in j["contacts"]:
-        b.add_contact(*c["between"], c["offset"], c["point"], c["normal"], c.get("friction", False))
-    return b.build()
-
-
 def square_disks() -> PeriodicArray:
     """Frictionless disks on a square lattice (z = 4 = 2d)."""
     b = ArrayBuilder([[1.0, 0.0], [0.0, 1.0]])
@@ -148,7 +131,8 @@ def test_square_counts_for_every_generator_array():
     """Unknowns = equations for the slab exactly when the periodic array is at minimal
     coordination, for every generator array and several layer vectors."""
     arrays = _generator_arrays() + [
-        (n, spec(n)) for n in ("triangular-frictionless", "honeycomb-frictional", "cubic-spheres")
+        (n, load_example(n))
+        for n in ("triangular-frictionless", "honeycomb-frictional", "cubic-spheres")
     ]
     n_square = 0
     for name, arr in arrays:
@@ -174,9 +158,9 @@ def _cases(rng):
     return [
         ("triangular", triangular(), 16, 9, None),
         ("gl-triangular", gl_triangular(), 14, 8, (1, 2)),
-        ("honeycomb", spec("honeycomb-frictional"), 12, 7, (1, 1)),
+        ("honeycomb", load_example("honeycomb-frictional"), 12, 7, (1, 1)),
         ("fcc", fcc(rng), (5, 6), 3, None),
-        ("cubic-111", spec("cubic-spheres"), 6, 4, ((1, -1, 0), (0, 1, -1))),
+        ("cubic-111", load_example("cubic-spheres"), 6, 4, ((1, -1, 0), (0, 1, -1))),
     ]
 
 
@@ -261,7 +245,7 @@ def test_honeycomb_spec_example():
     """Rays along the three lattice directions: with layers along a_0 the 0-degree ray
     runs in the layers, whose block is then singular; the least-squares response and
     the (1, 1) layers show the other rays."""
-    arr = spec("honeycomb-frictional")
+    arr = load_example("honeycomb-frictional")
     an = analyze(arr)
     assert len(an.rays) == 3
     s = build_slab(arr, 60, 30)
@@ -322,7 +306,7 @@ def test_gl_triangular_ray_angles_match_analysis():
 def test_unstable_transfer_is_refused_with_a_reason():
     """The spec triangular example is elliptic: the downward problem amplifies short
     wavelengths layer after layer."""
-    arr = spec("triangular-frictionless")
+    arr = load_example("triangular-frictionless")
     assert len(analyze(arr).rays) == 0
     s = build_slab(arr, 24, 60)
     with pytest.raises(SingularSystemError, match="ill-conditioned.*amplifies"):
@@ -333,7 +317,7 @@ def test_unstable_transfer_is_refused_with_a_reason():
 
 
 def test_three_dimensional_slabs(rng):
-    s = build_slab(spec("cubic-spheres"), (8, 7), 6, layer=((1, -1, 0), (0, 1, -1)))
+    s = build_slab(load_example("cubic-spheres"), (8, 7), 6, layer=((1, -1, 0), (0, 1, -1)))
     r = s.solve()
     assert r.residual < 1e-13
     assert np.allclose(r.reaction, -s.up, atol=1e-12)
@@ -341,7 +325,7 @@ def test_three_dimensional_slabs(rng):
     assert prof["forces"].shape == (2, 56, 3)
     assert np.allclose(prof["forces"].sum(axis=1), -s.up, atol=1e-12)
     with pytest.raises(SingularSystemError, match="parallel"):
-        build_slab(spec("cubic-spheres"), 6, 4).solve()
+        build_slab(load_example("cubic-spheres"), 6, 4).solve()
     sf = build_slab(fcc(rng), 6, 3)
     rf = sf.solve(sf.gravity())
     assert rf.residual < 1e-11 * max(1.0, float(np.max(np.abs(rf.x))))
@@ -382,7 +366,7 @@ def test_side_walls_and_free_sides():
     assert r_sq.residual < 1e-13
     assert np.allclose(r_sq.rays[0]["direction"], [0.0, -1.0])
     with pytest.raises(InputError):
-        build_slab(spec("cubic-spheres"), 4, 3, sides="walls")
+        build_slab(load_example("cubic-spheres"), 4, 3, sides="walls")
 
 
 def test_smooth_floor():
@@ -401,7 +385,7 @@ def test_smooth_floor():
     with pytest.raises(SingularSystemError, match="slide"):
         s11.solve()
     assert s11.solve(singular="lstsq").residual > 0.1
-    h = spec("honeycomb-frictional")
+    h = load_example("honeycomb-frictional")
     sh = build_slab(h, 10, 4, layer=(1, 1), floor="smooth")
     assert sh.n_unknowns < sh.n_equations  # frictional supports lose their tangential part
     rh = sh.solve(singular="lstsq")

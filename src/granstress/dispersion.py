@@ -44,6 +44,7 @@ import scipy.linalg as sla
 
 from .equilibrium import EquilibriumOperator
 from .errors import AnalysisError, InputError
+from .linalg import ext_gcd
 from .model import PeriodicArray
 
 #: Default tolerance on ``|ln|lam||`` (per layer) under which a mode is propagating.
@@ -207,24 +208,12 @@ def layer_frame(array: PeriodicArray, layer: Sequence = (1, 0)) -> LayerFrame:
     )
 
 
-def _egcd(a: int, b: int) -> tuple[int, int, int]:
-    """(g, x, y) with a x + b y = g = gcd(a, b) >= 0."""
-    x0, y0, x1, y1 = 1, 0, 0, 1
-    while b:
-        qt, a, b = a // b, b, a % b
-        x0, x1 = x1, x0 - qt * x1
-        y0, y1 = y1, y0 - qt * y1
-    if a < 0:
-        a, x0, y0 = -a, -x0, -y0
-    return a, x0, y0
-
-
 def _complete_basis(rows: np.ndarray) -> np.ndarray:
     """A unimodular integer matrix whose first rows are ``rows``."""
     d = rows.shape[1]
     if d == 2:
         I, J = (int(v) for v in rows[0])
-        g, x, y = _egcd(I, J)
+        g, x, y = ext_gcd(I, J)
         if g != 1:
             raise InputError("layer", f"(I, J) = ({I}, {J}) must have gcd 1")
         # I*x + J*y = 1  ->  det [[I, J], [-y, x]] = 1

@@ -461,6 +461,12 @@ def fcc(
     )  # fmt: skip
 
 
+def _bond_normal_array(L: np.ndarray, offsets: np.ndarray, description: str) -> PeriodicArray:
+    """One frictionless sphere per cell: contacts at the half bonds, normals along them."""
+    R = offsets @ L
+    return one_grain_array(L, offsets, 0.5 * R, R, description)
+
+
 def cubic(
     shear: float = 0.0,
     lattice: Sequence[Sequence[float]] | None = None,
@@ -492,7 +498,7 @@ def cubic(
     The supported stresses are spanned by ``a_i a_i`` (normal stresses along the
     axes): FPA exactly when the axes are orthogonal, GL otherwise.
     """
-    shear = _check_float(Parameter("shear", "float", 0.0, ""), shear)
+    shear = _check_float(_SHEAR, shear)
     distortion = _check_float(_DIST, distortion)
     seed = _check_seed(seed)
     if lattice is None:
@@ -501,10 +507,8 @@ def cubic(
     else:
         L0 = _check_matrix("lattice", lattice, 3)
     L = L0 @ _strain(_rng(seed), 3, distortion).T
-    off = np.eye(3, dtype=np.int64)
-    R = off @ L
-    return one_grain_array(
-        L, off, 0.5 * R, R,
+    return _bond_normal_array(
+        L, np.eye(3, dtype=np.int64),
         f"Frictionless spheres on a sheared simple cubic lattice (z = 6); shear={shear}, "
         f"distortion={distortion}, seed={seed}.",
     )  # fmt: skip
@@ -530,6 +534,38 @@ def _two_grain(
     return _array(
         L, ("A", "B"), np.array([np.zeros_like(b), b]), [(0, 1)] * len(offsets), offsets,
         points, bonds, True, description,
+    )  # fmt: skip
+
+
+def _perturbed_two_grain(
+    lattice: np.ndarray,
+    b: np.ndarray,
+    offsets: np.ndarray,
+    c: Any,
+    distortion: Any,
+    contact_jitter: Any,
+    seed: Any,
+    title: str,
+) -> PeriodicArray:
+    """Shared body of :func:`honeycomb` and :func:`diamond` (checks, random strain,
+    random shift of B and of the intercell contacts, description)."""
+    d = lattice.shape[1]
+    c = _check_vector("c", c, d)
+    distortion = _check_float(_DIST, distortion)
+    contact_jitter = _check_float(_CJIT, contact_jitter)
+    seed = _check_seed(seed)
+    rng = _rng(seed)
+    F = _strain(rng, d, distortion)
+    L = lattice @ F.T
+    b = F @ b
+    jit = np.zeros((len(offsets), d))
+    if rng is not None:
+        b = b + 0.5 * distortion * rng.uniform(-1.0, 1.0, size=d)
+        jit[1:] = contact_jitter * rng.uniform(-1.0, 1.0, size=(len(offsets) - 1, d))
+    return _two_grain(
+        L, b, offsets, c, jit,
+        f"{title}; c={c.tolist()}, "
+        f"distortion={distortion}, contact_jitter={contact_jitter}, seed={seed}.",
     )  # fmt: skip
 
 
@@ -571,22 +607,9 @@ def honeycomb(
     intracell contact, the torque balances of A and B coincide at k = 0 and the
     array is DL; otherwise it is GL with ``c x sigma x (a1 - a2) = 0``.
     """
-    c = _check_vector("c", c, 2)
-    distortion = _check_float(_DIST, distortion)
-    contact_jitter = _check_float(_CJIT, contact_jitter)
-    seed = _check_seed(seed)
-    rng = _rng(seed)
-    F = _strain(rng, 2, distortion)
-    L = HONEYCOMB_LATTICE @ F.T
-    b = F @ HONEYCOMB_B
-    jit = np.zeros((3, 2))
-    if rng is not None:
-        b = b + 0.5 * distortion * rng.uniform(-1.0, 1.0, size=2)
-        jit[1:] = contact_jitter * rng.uniform(-1.0, 1.0, size=(2, 2))
-    return _two_grain(
-        L, b, HONEYCOMB_OFFSETS, c, jit,
-        f"Two frictional grains per cell on a honeycomb (z = 3); c={c.tolist()}, "
-        f"distortion={distortion}, contact_jitter={contact_jitter}, seed={seed}.",
+    return _perturbed_two_grain(
+        HONEYCOMB_LATTICE, HONEYCOMB_B, HONEYCOMB_OFFSETS, c, distortion, contact_jitter, seed,
+        "Two frictional grains per cell on a honeycomb (z = 3)",
     )  # fmt: skip
 
 
@@ -629,22 +652,9 @@ def diamond(
     ``mixed`` (one further equation is differential). Intercell contacts moved off
     the midpoints (``contact_jitter > 0``) give three linear equations (GL).
     """
-    c = _check_vector("c", c, 3)
-    distortion = _check_float(_DIST, distortion)
-    contact_jitter = _check_float(_CJIT, contact_jitter)
-    seed = _check_seed(seed)
-    rng = _rng(seed)
-    F = _strain(rng, 3, distortion)
-    L = DIAMOND_LATTICE @ F.T
-    b = F @ DIAMOND_B
-    jit = np.zeros((4, 3))
-    if rng is not None:
-        b = b + 0.5 * distortion * rng.uniform(-1.0, 1.0, size=3)
-        jit[1:] = contact_jitter * rng.uniform(-1.0, 1.0, size=(3, 3))
-    return _two_grain(
-        L, b, DIAMOND_OFFSETS, c, jit,
-        f"Two frictional grains per cell on a diamond lattice (z = 4); c={c.tolist()}, "
-        f"distortion={distortion}, contact_jitter={contact_jitter}, seed={seed}.",
+    return _perturbed_two_grain(
+        DIAMOND_LATTICE, DIAMOND_B, DIAMOND_OFFSETS, c, distortion, contact_jitter, seed,
+        "Two frictional grains per cell on a diamond lattice (z = 4)",
     )  # fmt: skip
 
 
@@ -665,9 +675,8 @@ def disks_triangular(distortion: float = 0.15, seed: int | None = None) -> Perio
     distortion = _check_float(_DIST, distortion)
     seed = _check_seed(seed)
     L = TRIANGULAR_LATTICE @ _strain(_rng(seed), 2, distortion).T
-    R = TRIANGULAR_OFFSETS @ L
-    return one_grain_array(
-        L, TRIANGULAR_OFFSETS, 0.5 * R, R,
+    return _bond_normal_array(
+        L, TRIANGULAR_OFFSETS,
         f"Frictionless disks on a triangular lattice (z = 6); distortion={distortion}, "
         f"seed={seed}.",
     )  # fmt: skip
@@ -736,15 +745,13 @@ def square_disks(
     -------
     PeriodicArray
     """
-    shear = _check_float(Parameter("shear", "float", 0.0, ""), shear)
+    shear = _check_float(_SHEAR, shear)
     distortion = _check_float(_DIST, distortion)
     seed = _check_seed(seed)
     L0 = np.array([[1.0, 0.0], [shear, 1.0]])
     L = L0 @ _strain(_rng(seed), 2, distortion).T
-    off = np.eye(2, dtype=np.int64)
-    R = off @ L
-    return one_grain_array(
-        L, off, 0.5 * R, R,
+    return _bond_normal_array(
+        L, np.eye(2, dtype=np.int64),
         f"Frictionless disks on a square lattice (z = 4); shear={shear}, distortion="
         f"{distortion}, seed={seed}.",
     )  # fmt: skip

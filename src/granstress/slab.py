@@ -49,6 +49,7 @@ import scipy.sparse as sp
 
 from .equilibrium import EquilibriumOperator
 from .errors import InputError
+from .linalg import ext_gcd
 from .model import PeriodicArray
 
 SIDES = ("periodic", "walls", "free")
@@ -56,18 +57,6 @@ FLOORS = ("rough", "smooth")
 
 
 # ------------------------------------------------------------------ layer basis
-def _ext_gcd(a: int, b: int) -> tuple[int, int, int]:
-    """(g, x, y) with a x + b y = g = gcd(a, b) >= 0."""
-    x0, y0, x1, y1 = 1, 0, 0, 1
-    while b:
-        q, a, b = a // b, b, a % b
-        x0, x1 = x1, x0 - q * x1
-        y0, y1 = y1, y0 - q * y1
-    if a < 0:
-        a, x0, y0 = -a, -x0, -y0
-    return a, x0, y0
-
-
 def layer_basis(array: PeriodicArray, layer: Sequence | None = None) -> np.ndarray:
     """Unimodular integer basis ``U`` whose rows are the layer vector(s) and ``M``.
 
@@ -102,7 +91,7 @@ def layer_basis(array: PeriodicArray, layer: Sequence | None = None) -> np.ndarr
             raise InputError("layer", "must be two integers I J") from None
         if np.any(np.asarray(lv, dtype=float).reshape(-1) != [I, J]):
             raise InputError("layer", "must be two integers I J")
-        g, x, y = _ext_gcd(I, J)
+        g, x, y = ext_gcd(I, J)
         if g != 1:
             raise InputError("layer", f"gcd(I, J) must be 1, got ({I}, {J})")
         U = np.array([[I, J], [-y, x]], dtype=np.int64)  # I x - J (-y) = 1
@@ -123,8 +112,8 @@ def layer_basis(array: PeriodicArray, layer: Sequence | None = None) -> np.ndarr
         raise InputError("layer", "layer vectors must be integers")
     V = V.astype(np.int64)
     c = np.cross(V[0], V[1])
-    g1, x0, y0 = _ext_gcd(int(c[0]), int(c[1]))
-    g, x1, y1 = _ext_gcd(g1, int(c[2]))
+    g1, x0, y0 = ext_gcd(int(c[0]), int(c[1]))
+    g, x1, y1 = ext_gcd(g1, int(c[2]))
     if g != 1:
         raise InputError(
             "layer",

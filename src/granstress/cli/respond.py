@@ -138,34 +138,30 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 # ---------------------------------------------------------------------- parsing
-def _ints(values: list[str] | None, field: str) -> list[int] | None:
+def _numbers(values: list[str] | None, field: str, integer: bool) -> list | None:
+    """Parse option values as finite numbers (whole numbers with ``integer``)."""
     if values is None:
         return None
+    unparsable = "integers" if integer else "numbers"
+    invalid = "integers" if integer else "finite numbers"
     out = []
     for v in values:
         try:
             f = float(v)
         except ValueError:
-            raise InputError(field, f"must be integers, got {v!r}") from None
-        if not math.isfinite(f) or f != int(f):
-            raise InputError(field, f"must be integers, got {v!r}")
-        out.append(int(f))
+            raise InputError(field, f"must be {unparsable}, got {v!r}") from None
+        if not math.isfinite(f) or (integer and f != int(f)):
+            raise InputError(field, f"must be {invalid}, got {v!r}")
+        out.append(int(f) if integer else f)
     return out
+
+
+def _ints(values: list[str] | None, field: str) -> list[int] | None:
+    return _numbers(values, field, integer=True)
 
 
 def _floats(values: list[str] | None, field: str) -> list[float] | None:
-    if values is None:
-        return None
-    out = []
-    for v in values:
-        try:
-            f = float(v)
-        except ValueError:
-            raise InputError(field, f"must be numbers, got {v!r}") from None
-        if not math.isfinite(f):
-            raise InputError(field, f"must be finite numbers, got {v!r}")
-        out.append(f)
-    return out
+    return _numbers(values, field, integer=False)
 
 
 def _layer(values: list[int] | None, d: int):

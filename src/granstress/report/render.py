@@ -123,6 +123,18 @@ def _verdict_line(sec: Section) -> str:
     )
 
 
+_CHECKS_CAPTION = "Checks (PASS when deviation <= tolerance)"
+_CHECKS_COLUMNS = ["check", "deviation", "tolerance", "verdict", "how measured"]
+
+
+def _check_rows(sec: Section) -> list[list[Any]]:
+    """Rows of a section's checks table (HTML and Markdown alike)."""
+    return [
+        [c.name, c.deviation, c.tolerance, "PASS" if c.passed else "FAIL", c.detail]
+        for c in sec.checks
+    ]
+
+
 def render_html(sections: list[Section], info: RunInfo) -> str:
     """The self-contained HTML report.
 
@@ -203,17 +215,7 @@ def render_html(sections: list[Section], info: RunInfo) -> str:
         if s.error:
             parts.append(f'<p class="note">Error: {_inline(s.error)}</p>')
         if s.checks:
-            rows = [
-                [c.name, c.deviation, c.tolerance, "PASS" if c.passed else "FAIL", c.detail]
-                for c in s.checks
-            ]
-            parts.append(
-                _table_html(
-                    "Checks (PASS when deviation <= tolerance)",
-                    ["check", "deviation", "tolerance", "verdict", "how measured"],
-                    rows,
-                )
-            )
+            parts.append(_table_html(_CHECKS_CAPTION, _CHECKS_COLUMNS, _check_rows(s)))
         parts.append(f'<p class="verdict">{_inline(_verdict_line(s))}</p>')
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
@@ -302,14 +304,7 @@ def render_markdown(sections: list[Section], info: RunInfo) -> str:
         if s.error:
             out += [f"Error: {s.error}", ""]
         if s.checks:
-            out += _md_table(
-                "Checks (PASS when deviation <= tolerance)",
-                ["check", "deviation", "tolerance", "verdict", "how measured"],
-                [
-                    [c.name, c.deviation, c.tolerance, "PASS" if c.passed else "FAIL", c.detail]
-                    for c in s.checks
-                ],
-            )
+            out += _md_table(_CHECKS_CAPTION, _CHECKS_COLUMNS, _check_rows(s))
         out += [f"**{_verdict_line(s)}**", ""]
     return "\n".join(out) + "\n"
 

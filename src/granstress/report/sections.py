@@ -56,6 +56,28 @@ def _n_T(an: PeriodicAnalysis) -> int:
     return len(an.differential_equations)
 
 
+def _class_row(
+    label: str, arr: PeriodicArray, an: PeriodicAnalysis, rays: str, paper: str
+) -> list[Any]:
+    """One row of the classes table: the engine's counts and class of ``arr``."""
+    return [
+        label,
+        arr.dimension,
+        arr.n_grains,
+        an.unknowns,
+        an.equations,
+        arr.coordination,
+        an.self_stresses,
+        an.stress_dimension,
+        len(an.constitutive_equations),
+        _n_T(an),
+        an.isotropic_residual,
+        rays,
+        an.class_,
+        paper,
+    ]
+
+
 # =================================================================== counting
 COUNTING_PAPER = (
     "Section 2: 'The number of unknowns per grain is z d'/2, where d' = d for grains "
@@ -1562,46 +1584,13 @@ def compute_classes(sec: Section, st: Settings) -> None:
             ch = an.characteristics
             angles = ch.angles_deg if ch is not None else np.zeros(0)
             polar.append((label, angles))
-        rows.append(
-            [
-                label,
-                d,
-                arr.n_grains,
-                an.unknowns,
-                an.equations,
-                arr.coordination,
-                an.self_stresses,
-                an.stress_dimension,
-                nN,
-                nT,
-                an.isotropic_residual,
-                "-" if angles is None else (", ".join(f"{x:.1f}" for x in angles) or "none"),
-                cls,
-                paper,
-            ]
-        )
+        rays = "-" if angles is None else (", ".join(f"{x:.1f}" for x in angles) or "none")
+        rows.append(_class_row(label, arr, an, rays, paper))
     missing = sorted(set(gen.GENERATORS) - seen)
     for name in missing:  # any generator added later still appears in the table
         arr = gen.GENERATORS[name]()
         an = analyze(arr)
-        rows.append(
-            [
-                name,
-                arr.dimension,
-                arr.n_grains,
-                an.unknowns,
-                an.equations,
-                arr.coordination,
-                an.self_stresses,
-                an.stress_dimension,
-                len(an.constitutive_equations),
-                _n_T(an),
-                an.isotropic_residual,
-                "-",
-                an.class_,
-                "?",
-            ]
-        )
+        rows.append(_class_row(name, arr, an, "-", "?"))
         mism += 1
     sec.tables.append(
         Table(
