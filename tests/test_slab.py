@@ -301,6 +301,13 @@ def test_gl_triangular_ray_angles_match_analysis():
     for m in r.rays:  # the cluster's force is along its ray (uniaxial ray stress)
         assert min(angle_between(m["force_direction"], e) for e in expected) < 0.02
     assert abs(sum(x["share"] for x in r.rays) - 1.0) < 1e-6
+    # load shares: grain level against the continuum amplitudes (F = sum f_i t_i)
+    pred = r.predicted_rays
+    assert len(pred) == 2
+    for m in r.rays:
+        p = min(pred, key=lambda p: angle_between(p["direction"], m["direction"]))
+        assert angle_between(p["direction"], m["direction"]) < 0.02
+        assert abs(p["share"] - m["share"]) < 1e-4
 
 
 def test_unstable_transfer_is_refused_with_a_reason():

@@ -17,13 +17,20 @@ from ..errors import GranstressError
 COMMANDS = ("analyze", "lattice", "respond", "reproduce")
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (and exit code 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every available sub-command registered."""
     import importlib
 
     from .. import __version__
 
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="granstress",
         description="Statics of rigid-grain packings: supported stresses, constitutive "
         "laws and stress transmission of periodic granular arrays.",
