@@ -225,3 +225,15 @@ def test_growing_modes_are_warned_about(capsys, tmp_path, tri_file):
     assert "granstress: warning:" in err
     d = run_json(capsys, tri_file, "--width", "60", "--depth", "40")
     assert d["warnings"] == []
+
+
+def test_layer_auto(capsys, tmp_path):
+    from granstress.generators import generate
+
+    path = tmp_path / "tri3.json"
+    path.write_text(dumps_array(generate("triangular", seed=3)))
+    d = run_json(capsys, str(path), "--width", "120", "--depth", "60", "--layer", "auto")
+    assert d["layer_choice"]["stable"] is True
+    assert d["layer"] == d["layer_choice"]["layer"] != [1, 0]
+    assert d["warnings"] == []
+    assert len(d["rays"]) == 2 and d["residual"] < 1e-10

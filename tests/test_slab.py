@@ -448,3 +448,63 @@ def test_plot_network_draws_two_panels(tmp_path):
     out = tmp_path / "net.png"
     fig.savefig(out)
     assert out.stat().st_size > 1000
+
+
+def test_unseen_random_gl_arrays_agree_with_the_continuum():
+    """Random GL triangular arrays (generator seeds 0..39), each cut along the layer
+    vector chosen by ``stable_layer`` and about 40 lattice spacings deep: the rays
+    measured from the grain-level forces against the continuum prediction.
+
+    A ray carries the uniaxial stress t t, so the force its contacts transmit is along
+    t (``force_direction``); the track of its centroid (``direction``) is also fitted.
+    Rays at grazing angles to the layers spread into fans and can split into extra
+    clusters: at most a few of the arrays may show such a split.
+    """
+    from granstress.generators import generate
+    from granstress.solve import stable_layer
+
+    n_stable = n_split = 0
+    track_err = []
+    for seed in range(40):
+        arr = generate("triangular", seed=seed)
+        choice = stable_layer(arr)
+        if not choice.stable:
+            continue
+        n_stable += 1
+        L = np.array(choice.layer) @ arr.lattice
+        h = arr.volume / np.linalg.norm(L)
+        H = int(np.ceil(40.0 / h))
+        W = int(np.ceil(320.0 / np.linalg.norm(L)))
+        r = build_slab(arr, W, H, layer=choice.layer).solve()
+        assert r.residual < 1e-10
+        pred, meas = r.predicted_rays, r.rays
+        assert len(pred) == 2 and abs(sum(p["share"] for p in pred) - 1) < 1e-12
+        if len(meas) != len(pred):
+            n_split += 1
+            continue
+        for m in meas:
+            p = min(pred, key=lambda p: angle_between(p["direction"], m["direction"]))
+            assert angle_between(m["force_direction"], p["direction"]) < 0.2
+            assert abs(m["share"] - p["share"]) < 2e-3
+            track_err.append(angle_between(m["direction"], p["direction"]))
+    assert n_stable >= 25
+    assert n_split <= 0.15 * n_stable
+    assert np.median(track_err) < 0.05
+
+
+def test_stable_layer_avoids_singular_and_growing_layers():
+    from granstress.generators import generate
+    from granstress.solve import stable_layer
+
+    hc = load_example("honeycomb-frictional")
+    choice = stable_layer(hc)
+    first = next(c for c in choice.candidates if c["layer"] == [1, 0])
+    assert first["transfer_radius"] == float("inf")  # a ray runs inside the layers
+    assert choice.stable and choice.layer != (1, 0)
+    tri = generate("triangular", seed=3)  # grows with depth on (1, 0)
+    choice = stable_layer(tri)
+    grow = next(c for c in choice.candidates if c["layer"] == [1, 0])
+    assert grow["transfer_radius"] > 1.1
+    assert choice.stable
+    s = build_slab(tri, 64, 200, layer=choice.layer)
+    assert fourier_layers(s).conditioning["amplification"] < 1 + 1e-4

@@ -318,6 +318,7 @@ def measure_rays(
     min_share: float = 0.01,
     bin_deg: float = 0.25,
     max_cuts: int = 256,
+    merge_deg: float = 2.0,
 ) -> dict[str, Any]:
     """Rays of a 2D point-load response from the transmitted forces alone.
 
@@ -337,6 +338,9 @@ def measure_rays(
         Angular bin of the distribution of the transmitted load.
     max_cuts : int
         At most this many cuts (evenly spread over the usable ones) are used.
+    merge_deg : float
+        Neighbouring clusters whose transmitted forces are parallel within this angle
+        are one ray (a ray transmits force along itself).
 
     Returns
     -------
@@ -423,17 +427,52 @@ def measure_rays(
         bounds.append(float(edges[p + int(np.argmin(sm[p : q + 1]))]))
     bounds.append(np.inf)
     deep = Dm >= Dm.min() + 0.3 * (Dm.max() - Dm.min())
-    rays = []
-    for ci in range(len(merged)):
-        m = (ang >= bounds[ci]) & (ang < bounds[ci + 1])
+
+    def cluster(lo: float, hi: float) -> dict[str, Any]:
+        m = (ang >= lo) & (ang < hi)
         shares = (w * m).sum(axis=1)
+        fsum = (fv * m[..., None]).sum(axis=1)[deep].mean(axis=0)
+        nf = float(np.linalg.norm(fsum))
+        return {
+            "mask": m,
+            "shares": shares,
+            "share": float(np.mean(shares[deep])),
+            "fdir": fsum / nf if nf > 0 else fsum,
+            "nf": nf,
+        }
+
+    # A characteristic carries the uniaxial stress t t: the force it transmits is
+    # along t. Neighbouring angular clusters whose transmitted forces are parallel
+    # (within merge_deg) are pieces of one ray spread by the lattice dispersion, and
+    # are merged before the line fits.
+    clusters = [cluster(bounds[i], bounds[i + 1]) for i in range(len(merged))]
+    spans = [[bounds[i], bounds[i + 1]] for i in range(len(merged))]
+    changed = True
+    while changed and len(clusters) > 1:
+        changed = False
+        for i in range(len(clusters) - 1):
+            f1, f2 = clusters[i]["fdir"], clusters[i + 1]["fdir"]
+            if clusters[i]["nf"] == 0 or clusters[i + 1]["nf"] == 0:
+                par = True
+            else:
+                cosang = abs(float(f1 @ f2)) / (np.linalg.norm(f1) * np.linalg.norm(f2))
+                par = np.degrees(np.arccos(min(1.0, cosang))) < merge_deg
+            if par:
+                spans[i] = [spans[i][0], spans[i + 1][1]]
+                del spans[i + 1]
+                clusters[i] = cluster(*spans[i])
+                del clusters[i + 1]
+                changed = True
+                break
+    rays = []
+    for c in clusters:
+        m, shares, share = c["mask"], c["shares"], c["share"]
         am = a * m
         asum = am.sum(axis=1)
         okc = asum > 0
         den = np.where(okc, asum, 1.0)
         cents = (am * u).sum(axis=1) / den
         Ds = (am * D).sum(axis=1) / den
-        share = float(np.mean(shares[deep]))
         if abs(share) < min_share:
             continue
         ok = deep & okc & (np.abs(shares) > 0.1 * abs(share))
@@ -446,14 +485,12 @@ def measure_rays(
         rms = float(np.sqrt(np.average((Afit @ coef - cents[ok]) ** 2, weights=wt)))
         dvec = slope * e1 - up
         dvec = dvec / np.linalg.norm(dvec)
-        fsum = (fv * m[..., None]).sum(axis=1)[deep].mean(axis=0)
-        nf = np.linalg.norm(fsum)
         rays.append(
             {
                 "direction": dvec.tolist(),
                 "share": share,
                 "angle_deg": float(np.degrees(np.arctan2(dvec[1], dvec[0]))),
-                "force_direction": (fsum / nf if nf > 0 else fsum).tolist(),
+                "force_direction": np.asarray(c["fdir"]).tolist(),
                 "fit_rms": rms,
                 "cuts": int(ok.sum()),
             }

@@ -33,6 +33,7 @@ reason in words, unless ``singular="lstsq"`` asks for a least-squares solution.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -1001,3 +1002,97 @@ def _partial_residual(
         worst = max(worst, float(np.max(np.abs(r))) if r.size else 0.0)
     del H
     return worst
+
+
+@dataclass(frozen=True)
+class LayerChoice:
+    """Outcome of :func:`stable_layer`.
+
+    Attributes
+    ----------
+    layer : tuple of int
+        The chosen layer vector (lattice coordinates).
+    transfer_radius : float
+        Largest |eigenvalue| of the layer transfer over the sampled wavenumbers
+        (1 means no mode grows with depth).
+    candidates : list of dict
+        Every layer vector tried, with its transfer radius (inf when its layer block
+        is singular) and ``steepness``, the smallest |sin| of the angle between a ray
+        of the law and the layer.
+    """
+
+    layer: tuple[int, ...]
+    transfer_radius: float
+    candidates: list
+
+    @property
+    def stable(self) -> bool:
+        """No mode grows with depth (radius within 1e-6 of 1 or below)."""
+        return self.transfer_radius <= 1.0 + STABLE_RADIUS_TOL
+
+
+#: Transfer radii up to 1 + this count as neutral (no growth with depth).
+STABLE_RADIUS_TOL = 1e-6
+
+
+def stable_layer(array, max_index: int = 3, width: int = 64) -> LayerChoice:
+    """Choose the 2D layer vector whose top-loaded slab is best conditioned.
+
+    Tries every primitive layer vector ``(I, J)`` with ``|I|, |J| <= max_index`` (one
+    of each pair of opposite vectors), measures the spectral radius of the layer
+    transfer of a periodic slab ``width`` cells wide (all its wavenumbers), and
+    picks, among the neutral ones (radius 1: no mode grows with depth), the one whose
+    rays cross the layers most steeply (largest smallest ``|sin|`` of the angle between
+    a ray and the layer; ties go to the smaller indices). When no candidate is
+    neutral the smallest radius wins, and :attr:`LayerChoice.stable` is False.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        A 2D array.
+    max_index : int
+        Largest |I|, |J| tried.
+    width : int
+        Cells along the layer in the test slab (its wavenumber sampling).
+
+    Returns
+    -------
+    LayerChoice
+    """
+    from .slab import build_slab
+
+    if array.dimension != 2:
+        raise InputError("layer", "automatic layer choice is implemented for 2D arrays")
+    if max_index < 1:
+        raise InputError("max_index", "must be at least 1")
+    cands = []
+    for i in range(0, max_index + 1):
+        for j in range(-max_index, max_index + 1):
+            if (i == 0 and j <= 0) or math.gcd(i, j) != 1:
+                continue
+            cands.append((i, j))
+    cands.sort(key=lambda v: (abs(v[0]) + abs(v[1]), -v[0], -v[1]))
+    from .analysis import analyze
+
+    rays = analyze(array).rays
+    tried = []
+    for v in cands:
+        slab = build_slab(array, width, 2, layer=v)
+        try:
+            fl = fourier_layers(slab, singular="raise", max_amplification=None)
+            rad = float(fl.conditioning["transfer_radius"])
+        except SingularSystemError:
+            rad = float("inf")
+        L = np.asarray(v, dtype=float) @ array.lattice
+        L /= np.linalg.norm(L)
+        steep = min((abs(L[0] * t[1] - L[1] * t[0]) for t in rays), default=1.0)
+        tried.append({"layer": list(v), "transfer_radius": rad, "steepness": float(steep)})
+    radii = [t["transfer_radius"] for t in tried]
+    neutral = [k for k, r in enumerate(radii) if r <= 1 + STABLE_RADIUS_TOL]
+    if neutral:
+        # among neutral slabs prefer rays that cross the layers steeply: a ray at a
+        # grazing angle to the layers spreads into a fan (strong lattice dispersion)
+        best = max(neutral, key=lambda k: (round(tried[k]["steepness"], 6), -k))
+    else:
+        best = int(np.argmin(radii))
+    return LayerChoice(tuple(cands[best]), tried[best]["transfer_radius"], tried)

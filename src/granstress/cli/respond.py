@@ -67,7 +67,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         nargs="+",
         metavar="I",
         help="layer vector in lattice coordinates: 2D 'I J' (default 1 0); "
-        "3D two vectors 'I J K I2 J2 K2' (default 1 0 0 0 1 0)",
+        "3D two vectors 'I J K I2 J2 K2' (default 1 0 0 0 1 0); 2D 'auto' picks the "
+        "layer vector (|I|, |J| <= 3) whose slab has no mode growing with depth",
     )
     p.add_argument(
         "--load",
@@ -241,7 +242,8 @@ def run(args: argparse.Namespace) -> int:
     timings: dict[str, float] = {}
     width = _ints(args.width, "width")
     depth = _ints([args.depth], "depth")[0]
-    layer_v = _ints(args.layer, "layer")
+    auto_layer = args.layer == ["auto"]
+    layer_v = None if auto_layer else _ints(args.layer, "layer")
     force = _floats(args.force, "force")
     at = _ints(args.at, "at")
     at_layer = _ints([args.at_layer], "at-layer")[0]
@@ -261,6 +263,14 @@ def run(args: argparse.Namespace) -> int:
     if len(width) not in (1, d - 1):
         what = "one number" if d == 2 else "one or two numbers"
         raise InputError("width", f"a {d}D slab takes {what}")
+    layer_choice = None
+    if auto_layer:
+        from ..solve import stable_layer
+
+        t0 = time.perf_counter()
+        layer_choice = stable_layer(array)
+        layer_v = list(layer_choice.layer)
+        timings["choose_layer"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     slab = build_slab(
         array,
@@ -305,6 +315,13 @@ def run(args: argparse.Namespace) -> int:
     notes = _mode_warnings(array, depth, layer_v, report.get("conditioning") or {})
     timings["dispersion"] = time.perf_counter() - t0
     report["warnings"] = notes
+    if layer_choice is not None:
+        report["layer_choice"] = {
+            "layer": list(layer_choice.layer),
+            "transfer_radius": layer_choice.transfer_radius,
+            "stable": layer_choice.stable,
+            "candidates": layer_choice.candidates,
+        }
     timings["total"] = time.perf_counter() - t_start
     report["timings"] = {**report["timings"], **timings}
     if args.json:
