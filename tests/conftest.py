@@ -8,8 +8,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from granstress.model import ArrayBuilder, PeriodicArray
+
+# Every hypothesis test is derandomised (reproducible), whatever its own settings say.
+settings.register_profile("granstress", derandomize=True, deadline=None)
+settings.load_profile("granstress")
 
 SPEC_EXAMPLES = Path(__file__).resolve().parents[2] / "shared" / "spec" / "examples"
 

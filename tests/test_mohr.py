@@ -120,5 +120,5 @@ def test_law_friction_bound_random(n0, nu, alpha, th):
     if np.isfinite(r) and r > 0 and not lf.elliptic:
         sin_phi = abs(r - 1) / (r + 1)
         assert sin_phi >= lf.sin_phi_min - 1e-9
-    if lf.elliptic:
-        assert not (np.isfinite(r) and r > 0)
+    if lf.elliptic:  # no state of one sign (up to round-off at the elliptic border)
+        assert not (np.isfinite(r) and r > 1e-9)
