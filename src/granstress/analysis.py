@@ -151,7 +151,7 @@ class PeriodicAnalysis:
     def isotropic_supported(self) -> bool:
         """Whether the isotropic stress lies in the supported subspace."""
         self._need()
-        return bool(self.isotropic_residual < np.sqrt(self.rtol))
+        return bool(self.isotropic_residual < self.rtol)
 
     @property
     def allowed_stresses(self) -> np.ndarray:
