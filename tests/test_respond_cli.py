@@ -237,3 +237,28 @@ def test_layer_auto(capsys, tmp_path):
     assert d["layer"] == d["layer_choice"]["layer"] != [1, 0]
     assert d["warnings"] == []
     assert len(d["rays"]) == 2 and d["residual"] < 1e-10
+
+
+def test_elliptic_and_fragile_laws_are_named(capsys, tmp_path):
+    """The spec triangular example has an elliptic law; a triangular array with a
+    tensile ray (shares from force balance: one negative) is fragile."""
+    from arrays import triangular
+
+    rc, out, err = run(
+        capsys, _spec("triangular-frictionless"), "--width", "40", "--depth", "8", "--json"
+    )
+    assert rc == 0
+    d = json.loads(out)
+    assert d["law"]["class"] == "GL" and d["law"]["hyperbolic"] is False
+    assert d["predicted_rays"] == []
+    assert any("elliptic" in w for w in d["warnings"])
+    tri_b = triangular(
+        dp=[[0.0, 0.03], [-0.027, -0.089], [-0.045, -0.099]],
+        dn=[[0.018, 0.402], [-0.148, -0.186], [0.147, 0.107]],
+    )
+    path = tmp_path / "tri_b.json"
+    path.write_text(dumps_array(tri_b))
+    d = run_json(capsys, str(path), "--width", "48", "--depth", "16")
+    assert d["law"]["fragile"] is True
+    assert any(r["tension"] for r in d["predicted_rays"])
+    assert any("fragile" in w for w in d["warnings"])

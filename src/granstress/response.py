@@ -269,11 +269,13 @@ class _ResponseBase:
 
 
 def predicted_rays_for(slab: Slab, load: Load) -> list[dict]:
-    """Predicted rays for a slab and load: ``granstress.continuum.predicted_rays`` when
-    that module is available, else the analysis rays oriented into the slab with
-    unknown shares (``share: None``). Empty for 3D slabs (characteristic cones) and for
-    loads other than a single point force."""
+    """Predicted rays for a slab and load, from :func:`granstress.continuum.predicted_rays`.
+
+    Empty for 3D slabs (characteristic cones), for loads other than a single point
+    force, and where the continuum solution does not exist (elliptic law, no square
+    law)."""
     from .analysis import analyze
+    from .continuum import predicted_rays
     from .errors import GranstressError
 
     p = load.single_point
@@ -284,28 +286,10 @@ def predicted_rays_for(slab: Slab, load: Load) -> list[dict]:
     fdir = fdir / nf if nf > 0 else -slab.up
     try:
         an = analyze(slab.array)
-    except GranstressError:
+        out = predicted_rays(an, slab.layer_vectors[0], fdir, grain=int(p.grain))
+    except (GranstressError, ValueError):
         return []
-    try:
-        from .continuum import predicted_rays  # type: ignore[attr-defined]
-    except ImportError:
-        predicted_rays = None
-    if predicted_rays is not None:
-        kw = {"grain": int(p.grain)}
-        try:
-            out = predicted_rays(an, slab.layer_vectors[0], fdir, **kw)
-        except (GranstressError, ValueError):
-            return []
-        return [_jsonable(dict(r)) for r in out]
-    # TODO(continuum): fallback until granstress.continuum.predicted_rays exists:
-    # directions from the periodic analysis, oriented into the slab, shares unknown.
-    out = []
-    for t in an.rays:
-        t = np.asarray(t, dtype=float)
-        if t @ slab.up > 0:
-            t = -t
-        out.append({"direction": t.tolist(), "share": None})
-    return out
+    return [_jsonable(dict(r)) for r in out]
 
 
 def measure_rays(

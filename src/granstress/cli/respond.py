@@ -314,6 +314,9 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     notes = _mode_warnings(array, depth, layer_v, report.get("conditioning") or {})
     timings["dispersion"] = time.perf_counter() - t0
+    law, law_notes = _law(array, report.get("predicted_rays") or [])
+    report["law"] = law
+    notes = law_notes + notes
     report["warnings"] = notes
     if layer_choice is not None:
         report["layer_choice"] = {
@@ -333,6 +336,39 @@ def run(args: argparse.Namespace) -> int:
     for line in notes:
         print(f"granstress: warning: {line}", file=sys.stderr)
     return 0
+
+
+def _law(array: Any, predicted: list[dict]) -> tuple[dict, list[str]]:
+    """The constitutive law of the array as the continuum route sees it, and plain
+    warnings when it cannot give rays: not statically determinate, elliptic, or
+    fragile (a predicted ray in tension)."""
+    from ..analysis import analyze
+
+    an = analyze(array)
+    ch = an.characteristics
+    law: dict[str, Any] = {"class": an.class_}
+    notes: list[str] = []
+    if an.class_ in ("hyperstatic", "hypostatic"):
+        notes.append(
+            f"the array is {an.class_}: statics alone gives no constitutive law, so no "
+            "rays are predicted"
+        )
+    if ch is not None:
+        law["hyperbolic"] = bool(ch.hyperbolic)
+        law["complex_characteristics"] = int(ch.complex_roots)
+        if ch.complex_roots:
+            notes.append(
+                "the constitutive law is elliptic (complex characteristics): a load "
+                "spreads instead of travelling along rays, and a top-loaded slab amplifies "
+                "short wavelengths with depth"
+            )
+    law["fragile"] = any(bool(r.get("tension")) for r in predicted)
+    if law["fragile"]:
+        notes.append(
+            "a predicted ray carries tension under this load: the array is fragile "
+            "(rigid grains cannot hold this load with compressive contacts only)"
+        )
+    return law, notes
 
 
 #: Warn when some slab mode grows by more than this factor over the depth.
