@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import GranstressError, InputError
+from ..errors import GranstressError, InputError, SingularSystemError
 
 LOADS = ("point", "distributed", "gravity")
 
@@ -297,10 +297,16 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     with _Progress() as prog:
         prog.status("solving")
-        if args.stream:
-            resp = slab.stream(load, depths=depths, singular=singular, progress=prog)
-        else:
-            resp = slab.solve(load, method=args.method, singular=singular, progress=prog)
+        try:
+            if args.stream:
+                resp = slab.stream(load, depths=depths, singular=singular, progress=prog)
+            else:
+                resp = slab.solve(load, method=args.method, singular=singular, progress=prog)
+        except SingularSystemError as exc:
+            hint = "" if auto_layer else " --layer auto picks a layer vector that avoids it;"
+            raise SingularSystemError(
+                f"{exc} (on the command line:{hint} --least-squares gives the least-squares forces)"
+            ) from None
         timings["solve"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         prog.status("measuring rays")
