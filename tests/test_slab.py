@@ -456,9 +456,9 @@ def test_unseen_random_gl_arrays_agree_with_the_continuum():
     measured from the grain-level forces against the continuum prediction.
 
     A ray carries the uniaxial stress t t, so the force its contacts transmit is along
-    t (``force_direction``); the track of its centroid (``direction``) is also fitted.
-    Rays at grazing angles to the layers spread into fans and can split into extra
-    clusters: at most a few of the arrays may show such a split.
+    t (``force_direction``); the track of its first moment (``direction``) is fitted
+    independently. Rays at grazing angles to the layers spread into fans and can split
+    into extra clusters: at most a few of the arrays may show such a split.
     """
     from granstress.generators import generate
     from granstress.solve import stable_layer
@@ -489,7 +489,8 @@ def test_unseen_random_gl_arrays_agree_with_the_continuum():
             track_err.append(angle_between(m["direction"], p["direction"]))
     assert n_stable >= 25
     assert n_split <= 0.15 * n_stable
-    assert np.median(track_err) < 0.05
+    assert max(track_err) < 0.25
+    assert np.median(track_err) < 0.01
 
 
 def test_stable_layer_avoids_singular_and_growing_layers():

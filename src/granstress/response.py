@@ -451,9 +451,12 @@ def measure_rays(
     rays = []
     for c in clusters:
         m, shares, share = c["mask"], c["shares"], c["share"]
-        am = a * m
+        # first moments with the signed transmitted force: for a linear response
+        # these follow the characteristic exactly even where a ray spreads into an
+        # oscillating fan (absolute weights would be biased by its tails)
+        am = w * m
         asum = am.sum(axis=1)
-        okc = asum > 0
+        okc = np.abs(asum) > 0.1 * abs(share) if share != 0 else asum != 0
         den = np.where(okc, asum, 1.0)
         cents = (am * u).sum(axis=1) / den
         Ds = (am * D).sum(axis=1) / den
