@@ -14,7 +14,7 @@ import sys
 from ..errors import GranstressError
 
 #: Sub-command modules, in the order shown by ``granstress --help``.
-COMMANDS = ("analyze", "lattice", "respond", "reproduce")
+COMMANDS = ("analyze", "lattice", "respond", "modes", "reproduce")
 
 
 class _Parser(argparse.ArgumentParser):
