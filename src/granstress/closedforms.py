@@ -675,7 +675,11 @@ def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL) -> dict:
         }
         paper = "c x sigma x (a1 - a2) = 0 (eq. 13)"
         expected = 0 if np.allclose(c, 0.0, atol=1e-12 * array.length_scale) else 1
-        note = "c = 0: no linear equation, DL." if expected == 0 else "One linear equation (GL)."
+        note = (
+            "c = 0: no linear equation (DL)."
+            if expected == 0
+            else f"One linear equation; the engine finds class {an.class_}."
+        )
     else:
         eqs = diamond_law(array)
         gen = torque_law(array)
@@ -688,16 +692,28 @@ def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL) -> dict:
         }
         paper = "c x sigma.(a1 x a2 + a2 x a3 + a3 x a1) = 0 (eq. 14)"
         expected = 0 if np.allclose(c, 0.0, atol=1e-12 * array.length_scale) else 3
-        note = (
-            "c = 0: no linear equation, DL."
-            if expected == 0
-            else "The three components of c x (sigma s) satisfy c.(c x sigma s) = 0, so "
-            "eq. 14 gives at most two independent linear equations, not the three of a "
-            "GL law; the engine supports four stresses (mixed) with one further, "
-            "differential, equation when the intercell contacts are at the midpoints."
+        nT = out["engine_differential_equations"]
+        engine = (
+            f"the engine finds class {an.class_}: {an.stress_dimension} supported stresses, "
+            f"{len(engine_N)} linear and {nT} differential equation(s)"
         )
+        if expected == 0:
+            note = f"c = 0: no linear equation; {engine}."
+        else:
+            note = (
+                "The three components of c x (sigma s) satisfy c.(c x sigma s) = 0, so "
+                "eq. 14 gives at most two independent linear equations, not the three of "
+                f"a GL law; {engine}."
+            )
     rank = _rank(eqs, rtol)
     dist = subspace_distance(eqs, engine_N, rtol)
+    if kind in ("honeycomb", "diamond") and expected and dist >= 1e-8:
+        gd = extra["general_distance"]
+        note += (
+            f" Here the closed form does not describe the engine's law (distance {dist:.2g}):"
+            " it assumes the intercell contacts at the bond midpoints; the exact torque"
+            f" balance of the two grains does (distance {gd:.2g})."
+        )
     out.update(
         paper_equation=paper,
         equations=np.asarray(eqs).tolist(),

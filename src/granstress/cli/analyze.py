@@ -221,7 +221,8 @@ def _counts(an: PeriodicAnalysis) -> list[RenderableType]:
     t.add_row("grains", str(a.n_grains), f"{spheres} sphere(s) without torque balance")
     t.add_row("contacts", str(a.n_contacts), f"{rough} with perfect friction")
     t.add_row("coordination z", f"{a.coordination:.4g}", "contacts per grain")
-    t.add_row("minimal coordination z_m", f"{a.minimal_coordination:.4g}", "(d^2+d)/d'")
+    zm_rule = "2d (frictionless spheres)" if bool(a.is_sphere.all()) else "(d^2+d)/d'"
+    t.add_row("minimal coordination z_m", f"{a.minimal_coordination:.4g}", zm_rule)
     t.add_row("unknowns", str(an.unknowns), "contact force components")
     t.add_row("equations", str(an.equations), "force and torque balance")
     t.add_row("rank of E(0)", str(an.rank), "")
