@@ -20,6 +20,11 @@ valleys between them split the contacts into one cluster per ray. Each ray's
 direction is a straight-line fit of its cluster's centroid against depth (pointing
 into the slab), its share the cluster's part of the transmitted load (the shares add up
 to one, up to the part not assigned to a ray, reported separately).
+
+In 3D, :func:`measure_rays_3d` does the same over the lateral plane: the contacts are
+placed by the direction (polar angle and azimuth) of the line from the load point to
+them, the peaks of that two-dimensional distribution are the spots of force, and each
+spot's signed first moment, tracked down the cuts, gives a ray's direction.
 """
 
 from __future__ import annotations
@@ -31,6 +36,9 @@ from typing import Any
 import numpy as np
 
 from .slab import Load, Slab
+
+#: At most this many cuts of a 3D response are read for its rays.
+MAX_CUTS_3D = 128
 
 
 # ---------------------------------------------------------------- geometry
@@ -227,8 +235,9 @@ class _ResponseBase:
     # ------------------------------------------------------------ rays
     @cached_property
     def rays(self) -> list[dict]:
-        """Rays measured from the transmitted forces (2D, single point load); see
-        :func:`measure_rays`. Empty when not defined."""
+        """Rays measured from the transmitted forces (single point load); see
+        :func:`measure_rays` (2D) and :func:`measure_rays_3d` (3D). Empty when not
+        defined."""
         return self.ray_measurement["rays"]
 
     @cached_property
@@ -236,16 +245,18 @@ class _ResponseBase:
         """Rays with the details of their measurement (fits, cuts used, notes)."""
         s = self.slab
         lp = self.load_point()
-        if s.dimension != 2:
-            return {"rays": [], "note": "rays are measured in 2D only"}
         if lp is None:
             return {"rays": [], "note": "rays are measured for a single point load only"}
         pos, F = lp
         layers = self.available_cuts()
         layers = layers[layers >= self.load.single_point.layer]
-        if len(layers) > 256:  # plenty for line fits; bounds time and memory
-            layers = layers[np.unique(np.linspace(0, len(layers) - 1, 256).round().astype(int))]
+        # plenty for line fits; bounds time and memory (3D cuts hold many more contacts)
+        cap = 256 if s.dimension == 2 else MAX_CUTS_3D
+        if len(layers) > cap:
+            layers = layers[np.unique(np.linspace(0, len(layers) - 1, cap).round().astype(int))]
         P, Fv = self.cut_arrays(layers)
+        if s.dimension == 3:
+            return measure_rays_3d(s, P, Fv, pos, F)
         return measure_rays(s, P, Fv, pos, F, self.period)
 
     def cut_arrays(self, layers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -263,33 +274,64 @@ class _ResponseBase:
         return P, Fv
 
     @cached_property
+    def _predicted(self) -> tuple[list[dict], str | None]:
+        return predicted_rays_with_note(self.slab, self.load)
+
+    @property
     def predicted_rays(self) -> list[dict]:
         """Rays predicted by the periodic analysis and the continuum solution."""
-        return predicted_rays_for(self.slab, self.load)
+        return self._predicted[0]
+
+    @property
+    def predicted_rays_note(self) -> str | None:
+        """Why no rays are predicted (``None`` when some are, or in 2D)."""
+        return self._predicted[1]
 
 
 def predicted_rays_for(slab: Slab, load: Load) -> list[dict]:
-    """Predicted rays for a slab and load, from :func:`granstress.continuum.predicted_rays`.
+    """Predicted rays for a slab and load.
 
-    Empty for 3D slabs (characteristic cones), for loads other than a single point
-    force, and where the continuum solution does not exist (elliptic law, no square
-    law)."""
+    2D: from :func:`granstress.continuum.predicted_rays`; 3D: from
+    :func:`granstress.continuum.predicted_rays_3d` (three rays where the supported
+    stresses are spanned by uniaxial stresses along three contact directions). Empty
+    for loads other than a single point force and where the continuum gives no rays
+    (elliptic law, no square law, 3D characteristic cones); see
+    :func:`predicted_rays_with_note` for the reason."""
+    return predicted_rays_with_note(slab, load)[0]
+
+
+def predicted_rays_with_note(slab: Slab, load: Load) -> tuple[list[dict], str | None]:
+    """Predicted rays (see :func:`predicted_rays_for`) and, in 3D, why there are none.
+
+    Returns
+    -------
+    rays : list of dict
+    note : str or None
+        3D only: the reason when ``rays`` is empty.
+    """
     from .analysis import analyze
-    from .continuum import predicted_rays
+    from .continuum import predicted_rays, predicted_rays_3d
     from .errors import GranstressError
 
     p = load.single_point
-    if slab.dimension != 2 or p is None:
-        return []
+    if p is None:
+        return [], "rays are predicted for a single point load only"
     fdir = np.asarray(p.force, dtype=float)
     nf = np.linalg.norm(fdir)
     fdir = fdir / nf if nf > 0 else -slab.up
     try:
         an = analyze(slab.array)
-        out = predicted_rays(an, slab.layer_vectors[0], fdir, grain=int(p.grain))
-    except (GranstressError, ValueError):
-        return []
-    return [_jsonable(dict(r)) for r in out]
+        if slab.dimension == 2:
+            out = predicted_rays(an, slab.layer_vectors[0], fdir, grain=int(p.grain))
+        else:
+            out = predicted_rays_3d(an, slab.layer_vectors, fdir)
+    except (GranstressError, ValueError) as exc:
+        return [], (str(exc) if slab.dimension == 3 else None)
+    rays = [_jsonable(dict(r)) for r in out]
+    note = None
+    if not rays and slab.dimension == 3:
+        note = "no ray carries force"
+    return rays, note
 
 
 def measure_rays(
@@ -484,6 +526,234 @@ def measure_rays(
         )
     total = sum(r["share"] for r in rays)
     return {"rays": rays, "unassigned": float(1.0 - total), "cuts_used": int(len(idx))}
+
+
+def measure_rays_3d(
+    slab: Slab,
+    points: np.ndarray,
+    forces: np.ndarray,
+    load_pos: np.ndarray,
+    force: np.ndarray,
+    min_share: float = 0.01,
+    bin_deg: float = 0.5,
+    smooth_deg: float = 1.0,
+    max_cuts: int = MAX_CUTS_3D,
+    merge_deg: float = 2.0,
+    edge: float = 0.4,
+) -> dict[str, Any]:
+    """Rays of a 3D point-load response from the transmitted forces alone.
+
+    At every horizontal cut below the load the transmitted forces form a field over the
+    lateral plane (periodic along both layer vectors). Each crossing contact is placed
+    by the direction of the line from the load point to it: polar angle ``theta`` from
+    ``down`` and azimuth ``phi`` in the layer plane, mapped to
+    ``theta (cos phi, sin phi)`` (degrees). The transmitted-force magnitudes, deeper
+    cuts weighing more, make a histogram over that map; lightly smoothed, its peaks
+    (merged where no valley separates them) are the spots of force, and every contact
+    belongs to the nearest spot. Clusters whose transmitted forces are parallel (a ray
+    carries the uniaxial stress ``t t``: its force is along ``t``) are one ray.
+
+    Each ray's direction is a straight-line fit, against depth, of its cluster's signed
+    first moment of the transmitted normal force (signed weights: for a linear response
+    the first moment follows the characteristic exactly even where a ray spreads into
+    an oscillating fan); its share is the mean over the deep cuts of its transmitted
+    normal force over that of the load.
+
+    Parameters
+    ----------
+    slab : Slab
+        A 3D slab (periodic sides).
+    points, forces : ndarray (n_cuts, n, 3)
+        Crossing contact points and transmitted forces of the cuts below the load, from
+        the top down (pad with zero forces where cuts have fewer contacts).
+    load_pos, force : ndarray (3,)
+        Load point and force.
+    min_share : float
+        Clusters carrying less than this (absolute) share are not reported as rays.
+    bin_deg : float
+        Bin of the direction map, degrees.
+    smooth_deg : float
+        Standard deviation of the Gaussian smoothing of the map, degrees.
+    max_cuts : int
+        At most this many cuts (evenly spread over the usable ones) are used.
+    merge_deg : float
+        Clusters whose transmitted forces are parallel within this angle are one ray.
+    edge : float
+        A cut reaches the sides when more than 1 % of its transmitted force lies
+        beyond ``edge`` times the width from the load along a layer vector.
+
+    Returns
+    -------
+    dict
+        ``rays`` (list of ``{"direction", "share", "polar_deg", "azimuth_deg",
+        "force_direction", "fit_rms", "offset", "cuts"}``; ``azimuth_deg`` is measured
+        in :attr:`Slab.lateral_axes`, ``offset`` is the lateral distance of the fitted
+        line from the load point at the load's depth), ``unassigned`` (share not in a
+        reported ray), ``cuts_used``, ``weights`` (``"normal"``: shares of the force
+        along ``down``; ``"load"``: along the load, for a load parallel to the layers)
+        and, when no ray could be measured, ``note``.
+
+    Notes
+    -----
+    Only the cuts above the first one whose response reaches the sides are used; the
+    first 30 % of the depth range used is the near field: it counts in the direction
+    map but not in the line fits and shares.
+    """
+    from scipy.ndimage import gaussian_filter, map_coordinates, maximum_filter
+
+    up = slab.up
+    down = -up
+    ax = slab.lateral_axes
+    Lv = slab.layer_vectors
+    W = np.asarray(slab.width, dtype=float)
+    fmag = float(np.linalg.norm(force))
+    if fmag == 0 or len(points) == 0 or points.shape[1] == 0:
+        return {"rays": [], "note": "no load or no cut below it"}
+    Fd = float(force @ down)
+    if Fd > 1e-9 * fmag:
+        wdir, wscale, kind = down, Fd, "normal"
+    else:
+        wdir, wscale, kind = force / fmag, fmag, "load"
+    y0 = float(load_pos @ up)
+    D = y0 - _dotv(points, up)  # (nc, n)
+    rel = points - load_pos
+    rel = rel - _dotv(rel, up)[..., None] * up
+    frac = rel @ np.linalg.pinv(Lv)  # lateral offset in layer-vector units (nc, n, 2)
+    frac = (frac + 0.5 * W) % W - 0.5 * W
+    lat = frac @ Lv
+    u = np.stack([_dotv(lat, ax[0]), _dotv(lat, ax[1])], axis=-1)  # (nc, n, 2)
+    w = _dotv(forces, wdir) / wscale
+    a = np.linalg.norm(forces, axis=-1) / fmag
+    tot = a.sum(axis=1)
+    safe = np.where(tot > 0, tot, 1.0)
+    Dm = (a * D).sum(axis=1) / safe
+    usable = (tot > 0) & (Dm > 0)
+    far = (a * np.any(np.abs(frac) > edge * W, axis=-1)).sum(axis=1) / safe
+    bad = np.flatnonzero((far > 0.01) & (tot > 0))
+    if len(bad):
+        usable[bad[0] :] = False
+    idx = np.flatnonzero(usable)
+    if len(idx) < 3:
+        return {
+            "rays": [],
+            "note": "fewer than three cuts below the load before the "
+            "response reaches the sides: widen the slab to measure rays",
+            "cuts_used": int(len(idx)),
+        }
+    if len(idx) > max_cuts:
+        idx = idx[np.unique(np.linspace(0, len(idx) - 1, max_cuts).round().astype(int))]
+    D, u, w, a, tot, Dm = D[idx], u[idx], w[idx], a[idx], tot[idx], Dm[idx]
+    fv = forces[idx] / fmag
+    # direction map: theta (cos phi, sin phi), degrees
+    r = np.linalg.norm(u, axis=-1)
+    theta = np.degrees(np.arctan2(r, np.maximum(D, 1e-12)))
+    scale = np.where(r > 0, theta / np.where(r > 0, r, 1.0), 0.0)
+    mp = u * scale[..., None]
+    nb = int(round(180.0 / bin_deg))
+    bins = np.clip(((mp + 90.0) / bin_deg).astype(np.int64), 0, nb - 1)
+    wts = a / tot[:, None] * (Dm / Dm.max())[:, None]
+    flat = (bins[..., 0] * nb + bins[..., 1]).ravel()
+    hist = np.bincount(flat, weights=wts.ravel(), minlength=nb * nb).reshape(nb, nb)
+    sm = gaussian_filter(hist, smooth_deg / bin_deg, mode="constant")
+    k = max(1, int(round(smooth_deg / bin_deg)))
+    thr = 0.05 * sm.max()
+    pk = np.argwhere((sm == maximum_filter(sm, size=2 * k + 1)) & (sm >= thr) & (sm > 0))
+    pk = pk[np.argsort(-sm[pk[:, 0], pk[:, 1]], kind="stable")]
+    kept: list[np.ndarray] = []
+    for p in pk:  # merge peaks without a real valley between them
+        h = sm[p[0], p[1]]
+        merged = False
+        for q in kept:
+            n_s = int(np.ceil(np.abs(p - q).max())) + 2
+            line = np.linspace(p, q, n_s).T
+            prof = map_coordinates(sm, line, order=1)
+            if prof.min() > 0.6 * min(h, sm[q[0], q[1]]):
+                merged = True
+                break
+        if not merged:
+            kept.append(p)
+    if not kept:
+        return {"rays": [], "note": "no ray found", "cuts_used": int(len(idx))}
+    centres = (np.array(kept, dtype=float) + 0.5) * bin_deg - 90.0  # (k, 2)
+    d2 = ((mp[..., None, :] - centres) ** 2).sum(axis=-1)  # (nc, n, k)
+    label = np.argmin(d2, axis=-1)
+    deep = Dm >= Dm.min() + 0.3 * (Dm.max() - Dm.min())
+
+    def cluster(m: np.ndarray) -> dict[str, Any]:
+        shares = (w * m).sum(axis=1)
+        fsum = (fv * m[..., None]).sum(axis=1)[deep].mean(axis=0)
+        nf = float(np.linalg.norm(fsum))
+        return {
+            "mask": m,
+            "shares": shares,
+            "share": float(np.mean(shares[deep])),
+            "fdir": fsum / nf if nf > 0 else fsum,
+            "nf": nf,
+        }
+
+    clusters = [cluster(label == i) for i in range(len(kept))]
+    changed = True
+    while changed and len(clusters) > 1:
+        changed = False
+        for i in range(len(clusters)):
+            for j in range(i + 1, len(clusters)):
+                ci, cj = clusters[i], clusters[j]
+                if ci["nf"] == 0 or cj["nf"] == 0:
+                    par = True
+                else:
+                    cosang = min(1.0, abs(float(ci["fdir"] @ cj["fdir"])))
+                    par = np.degrees(np.arccos(cosang)) < merge_deg
+                if par:
+                    clusters[i] = cluster(ci["mask"] | cj["mask"])
+                    del clusters[j]
+                    changed = True
+                    break
+            if changed:
+                break
+    rays = []
+    for c in clusters:
+        m, shares, share = c["mask"], c["shares"], c["share"]
+        if abs(share) < min_share:
+            continue
+        am = w * m
+        asum = am.sum(axis=1)
+        okc = np.abs(asum) > 0.1 * abs(share)
+        den = np.where(okc, asum, 1.0)
+        cents = (am[..., None] * u).sum(axis=1) / den[:, None]  # (nc, 2)
+        Ds = (am * D).sum(axis=1) / den
+        ok = deep & okc & (np.abs(shares) > 0.1 * abs(share))
+        if ok.sum() < 2:
+            continue
+        wt = np.abs(shares[ok])
+        Afit = np.vstack([np.ones(ok.sum()), Ds[ok]]).T
+        coef, *_ = np.linalg.lstsq(Afit * wt[:, None], cents[ok] * wt[:, None], rcond=None)
+        res = Afit @ coef - cents[ok]
+        rms = float(np.sqrt(np.average((res**2).sum(axis=1), weights=wt)))
+        slope = coef[1]
+        dvec = slope @ ax + down
+        dvec = dvec / np.linalg.norm(dvec)
+        rays.append(
+            {
+                "direction": [float(v) + 0.0 for v in dvec],
+                "share": share,
+                "polar_deg": float(np.degrees(np.arccos(np.clip(dvec @ down, -1.0, 1.0)))),
+                "azimuth_deg": float(np.degrees(np.arctan2(slope[1], slope[0]))),
+                "force_direction": np.asarray(c["fdir"]).tolist(),
+                "fit_rms": rms,
+                "offset": float(np.linalg.norm(coef[0])),
+                "cuts": int(ok.sum()),
+            }
+        )
+    total = sum(r["share"] for r in rays)
+    out: dict[str, Any] = {
+        "rays": rays,
+        "unassigned": float(1.0 - total),
+        "cuts_used": int(len(idx)),
+        "weights": kind,
+    }
+    if not rays:
+        out["note"] = "no cluster of the transmitted force carries a share of the load"
+    return out
 
 
 # ---------------------------------------------------------------- full response
@@ -744,6 +1014,8 @@ class SlabResponse(_ResponseBase):
             "conditioning": _jsonable(self.conditioning),
             "timings": dict(self.timings),
         }
+        if s.dimension == 3 and predicted:
+            out["predicted_rays_note"] = self.predicted_rays_note
         return out
 
 
@@ -801,6 +1073,11 @@ class StreamResponse(_ResponseBase):
             "rays": [{"direction": r["direction"], "share": r["share"]} for r in meas["rays"]],
             "ray_details": meas,
             "predicted_rays": self.predicted_rays if predicted else [],
+            **(
+                {"predicted_rays_note": self.predicted_rays_note}
+                if predicted and self.slab.dimension == 3
+                else {}
+            ),
             "conditioning": _jsonable(self.conditioning),
             "timings": dict(self.timings),
         }
