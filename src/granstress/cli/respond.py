@@ -485,6 +485,9 @@ def summary(r: dict) -> str:
     note = r.get("ray_details", {}).get("note")
     if note:
         con.print(f"rays: {note}")
+    pnote = r.get("predicted_rays_note")
+    if pnote:
+        con.print(f"predicted rays: {pnote}")
     tm = r.get("timings", {})
     con.print("timings (s): " + ", ".join(f"{k} {v:.3g}" for k, v in tm.items()))
     return buf.getvalue()
