@@ -334,6 +334,26 @@ def predicted_rays_with_note(slab: Slab, load: Load) -> tuple[list[dict], str | 
     return rays, note
 
 
+def _usable_cuts(usable: np.ndarray, max_cuts: int) -> np.ndarray | None:
+    """Indices of the usable cuts (at most ``max_cuts``, evenly spread), or None when
+    fewer than three are usable."""
+    idx = np.flatnonzero(usable)
+    if len(idx) < 3:
+        return None
+    if len(idx) > max_cuts:
+        idx = idx[np.unique(np.linspace(0, len(idx) - 1, max_cuts).round().astype(int))]
+    return idx
+
+
+def _too_few_cuts(usable: np.ndarray) -> dict[str, Any]:
+    return {
+        "rays": [],
+        "note": "fewer than three cuts below the load before the "
+        "response reaches the sides: widen the slab to measure rays",
+        "cuts_used": int(np.count_nonzero(usable)),
+    }
+
+
 def measure_rays(
     slab: Slab,
     points: np.ndarray,
@@ -412,15 +432,9 @@ def measure_rays(
         bad = np.flatnonzero((far > 0.01) & (tot > 0))
         if len(bad):
             usable[bad[0] :] = False
-    idx = np.flatnonzero(usable)
-    if len(idx) < 3:
-        return {
-            "rays": [],
-            "note": "fewer than three cuts below the load before the "
-            "response reaches the sides: widen the slab to measure rays",
-        }
-    if len(idx) > max_cuts:
-        idx = idx[np.unique(np.linspace(0, len(idx) - 1, max_cuts).round().astype(int))]
+    idx = _usable_cuts(usable, max_cuts)
+    if idx is None:
+        return _too_few_cuts(usable)
     D, u, w, a, tot, Dm = D[idx], u[idx], w[idx], a[idx], tot[idx], Dm[idx]
     fv = forces[idx] / fmag
     Dmax = float(Dm.max())
@@ -632,16 +646,9 @@ def measure_rays_3d(
     bad = np.flatnonzero((far > 0.01) & (tot > 0))
     if len(bad):
         usable[bad[0] :] = False
-    idx = np.flatnonzero(usable)
-    if len(idx) < 3:
-        return {
-            "rays": [],
-            "note": "fewer than three cuts below the load before the "
-            "response reaches the sides: widen the slab to measure rays",
-            "cuts_used": int(len(idx)),
-        }
-    if len(idx) > max_cuts:
-        idx = idx[np.unique(np.linspace(0, len(idx) - 1, max_cuts).round().astype(int))]
+    idx = _usable_cuts(usable, max_cuts)
+    if idx is None:
+        return _too_few_cuts(usable)
     D, u, w, a, tot, Dm = D[idx], u[idx], w[idx], a[idx], tot[idx], Dm[idx]
     fv = forces[idx] / fmag
     # direction map: theta (cos phi, sin phi), degrees
