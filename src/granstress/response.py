@@ -334,6 +334,21 @@ def predicted_rays_with_note(slab: Slab, load: Load) -> tuple[list[dict], str | 
     return rays, note
 
 
+def _cluster_stats(m: np.ndarray, w: np.ndarray, fv: np.ndarray, deep: np.ndarray) -> dict:
+    """Share per cut, mean share and mean transmitted force direction (over the deep
+    cuts) of the contacts selected by the mask ``m`` (cuts x contacts)."""
+    shares = (w * m).sum(axis=1)
+    fsum = (fv * m[..., None]).sum(axis=1)[deep].mean(axis=0)
+    nf = float(np.linalg.norm(fsum))
+    return {
+        "mask": m,
+        "shares": shares,
+        "share": float(np.mean(shares[deep])),
+        "fdir": fsum / nf if nf > 0 else fsum,
+        "nf": nf,
+    }
+
+
 def _usable_cuts(usable: np.ndarray, max_cuts: int) -> np.ndarray | None:
     """Indices of the usable cuts (at most ``max_cuts``, evenly spread), or None when
     fewer than three are usable."""
@@ -469,17 +484,7 @@ def measure_rays(
     deep = Dm >= Dm.min() + 0.3 * (Dm.max() - Dm.min())
 
     def cluster(lo: float, hi: float) -> dict[str, Any]:
-        m = (ang >= lo) & (ang < hi)
-        shares = (w * m).sum(axis=1)
-        fsum = (fv * m[..., None]).sum(axis=1)[deep].mean(axis=0)
-        nf = float(np.linalg.norm(fsum))
-        return {
-            "mask": m,
-            "shares": shares,
-            "share": float(np.mean(shares[deep])),
-            "fdir": fsum / nf if nf > 0 else fsum,
-            "nf": nf,
-        }
+        return _cluster_stats((ang >= lo) & (ang < hi), w, fv, deep)
 
     # A characteristic carries the uniaxial stress t t: the force it transmits is
     # along t. Neighbouring angular clusters whose transmitted forces are parallel
@@ -687,16 +692,7 @@ def measure_rays_3d(
     deep = Dm >= Dm.min() + 0.3 * (Dm.max() - Dm.min())
 
     def cluster(m: np.ndarray) -> dict[str, Any]:
-        shares = (w * m).sum(axis=1)
-        fsum = (fv * m[..., None]).sum(axis=1)[deep].mean(axis=0)
-        nf = float(np.linalg.norm(fsum))
-        return {
-            "mask": m,
-            "shares": shares,
-            "share": float(np.mean(shares[deep])),
-            "fdir": fsum / nf if nf > 0 else fsum,
-            "nf": nf,
-        }
+        return _cluster_stats(m, w, fv, deep)
 
     clusters = [cluster(label == i) for i in range(len(kept))]
     changed = True
