@@ -65,6 +65,16 @@ def _cases(st: Settings) -> list[dict[str, Any]]:
             "figure_size": (60, 30),
         },
         {
+            "key": "gl-aspherical",
+            "label": "GL: aspherical grains, random triangular (seed 3)",
+            "name": "triangular",
+            "params": {"seed": 3},
+            "layer": "auto",
+            "size": (120, 60) if st.quick else (360, 180),
+            "expect": "GL",
+            "figure_size": (120, 60),
+        },
+        {
             "key": "fpa",
             "label": "FPA: aspherical frictionless grains, regular triangular lattice",
             "name": "triangular",
@@ -117,7 +127,8 @@ def _wrapped(u: np.ndarray, period: float | None) -> np.ndarray:
 
 
 def compute_transmission(sec: Section, st: Settings) -> None:
-    """Slabs of a GL, an FPA and a DL array: networks, profiles, rays, dispersion."""
+    """Slabs of two GL arrays (spheres; aspherical grains), an FPA and a DL array:
+    networks, profiles, rays, dispersion."""
     gen = require("generators", "GENERATORS")
     slab_mod = require("slab", "build_slab")
     require("solve", "solve")
@@ -136,13 +147,22 @@ def compute_transmission(sec: Section, st: Settings) -> None:
         "continuum assumption); the rays are measured from the transmitted contact "
         "forces alone (`response.measure_rays`: angular distribution of the "
         "transmitted load seen from the load point, one cluster per peak, straight-line "
-        "fit of each cluster's centroid against depth, its share of the load). The "
+        "fit of each cluster's signed first moment against depth, its share of the "
+        "load). The random aspherical GL array is cut along the layer vector that "
+        "`solve.stable_layer` picks: most cuts of such arrays amplify short wavelengths "
+        "with depth (see the stability table below). The "
         "predicted rays are those of the continuum point-load solution of force balance "
         "plus the engine's law (`continuum.predicted_rays`). Lengths are in units of "
         "the lattice spacing, forces in units of the applied load."
     )
     for case in _cases(st):
-        arr = _layer_horizontal(gen.GENERATORS[case["name"]](**case["params"]), case["layer"])
+        raw = gen.GENERATORS[case["name"]](**case["params"])
+        if case["layer"] == "auto":  # the cut whose slab has no growing mode
+            from ..solve import stable_layer
+
+            case = {**case, "layer": stable_layer(raw).layer}
+            case["label"] += f", layers {case['layer']} (stable_layer)"
+        arr = _layer_horizontal(raw, case["layer"])
         an = analyze(arr)
         W, H = case["size"]
         slab = slab_mod.build_slab(arr, W, H, layer=case["layer"])
