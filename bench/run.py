@@ -327,6 +327,12 @@ def main(argv: list[str] | None = None) -> int:
     cli = [r for r in results if r["kind"].startswith("cli") and "error" not in r]
     for r in cli:
         print(f"\n`{r['command']}`: {r['total_s']:.2f} s wall (whole command)")
+    print("\n## Periodic analysis of large cells (dense SVD vs sparse Lanczos)\n")
+    sys.stdout.flush()
+    subprocess.run(
+        [sys.executable, str(HERE / "analysis.py"), *(["--quick"] if args.quick else [])],
+        check=False,
+    )
     print(f"\nbenchmark wall time {time.perf_counter() - t_all:.0f} s")
     Path(args.out).write_text(json.dumps(results, indent=1))
     return 0

@@ -149,3 +149,31 @@ def test_sheared_cubic_spheres_fpa_iff_orthogonal(rng):
             P = an.allowed_stresses
             proj = np.einsum("aij,ij->a", P, S)
             assert np.isclose(np.linalg.norm(proj), 1.0)
+
+
+def test_sparse_analysis_equals_dense(rng):
+    """The shift-invert Lanczos path gives the same counts, law and rays as the SVD."""
+    cases = [
+        random_triangular(rng).supercell(np.diag([4, 3])),
+        random_honeycomb(rng, 0.0).supercell(np.diag([3, 2])),
+        random_honeycomb(rng, 0.1).supercell(np.diag([3, 3])),
+        random_fcc(rng).supercell(np.diag([2, 2, 2])),
+    ]
+    for arr in cases:
+        ad = analyze(arr, solver="dense")
+        asp = analyze(arr, solver="sparse")
+        assert asp.rank_decisions[0].what.endswith("(sparse)")
+        assert (asp.class_, asp.self_stresses, asp.zero_modes, asp.stress_dimension) == (
+            ad.class_,
+            ad.self_stresses,
+            ad.zero_modes,
+            ad.stress_dimension,
+        )
+        assert asp.rank_decisions[0].clear
+        Nd, Ns = ad.constitutive_equations, asp.constitutive_equations
+        assert np.allclose(
+            np.einsum("aij,akl->ijkl", Nd, Nd), np.einsum("aij,akl->ijkl", Ns, Ns), atol=1e-9
+        )
+        assert np.max(np.abs(asp.operator.matrix(None) @ asp.self_stress_basis)) < 1e-10
+        for t in ad.rays:
+            assert max(abs(t @ s) for s in asp.rays) > 1 - 1e-8

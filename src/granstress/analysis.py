@@ -36,10 +36,12 @@ from .equilibrium import EquilibriumOperator
 from .errors import AnalysisError
 from .linalg import (
     RANK_RTOL,
+    SPARSE_ANALYSIS_LIMIT,
     RankDecision,
     complement,
     from_mandel,
     orth,
+    sparse_subspaces,
     subspaces,
     to_mandel,
 )
@@ -57,11 +59,19 @@ class PeriodicAnalysis:
         The array.
     rtol : float
         Relative tolerance of every rank decision (default ``RANK_RTOL``).
+    solver : {"auto", "dense", "sparse"}
+        Null spaces of E(0) by a dense SVD, or by sparse shift-invert Lanczos
+        (:func:`granstress.linalg.sparse_subspaces`) for large cells; ``"auto"`` takes
+        the sparse path above ``SPARSE_ANALYSIS_LIMIT`` unknowns when unknowns and
+        equations differ by at most 64.
     """
 
-    def __init__(self, array: PeriodicArray, rtol: float = RANK_RTOL) -> None:
+    def __init__(self, array: PeriodicArray, rtol: float = RANK_RTOL, solver: str = "auto") -> None:
+        if solver not in ("auto", "dense", "sparse"):
+            raise AnalysisError(f"solver must be auto, dense or sparse, got {solver!r}")
         self.array = array
         self.rtol = rtol
+        self.solver = solver
         self.operator = EquilibriumOperator(array)
         self._done = False
 
@@ -72,8 +82,24 @@ class PeriodicAnalysis:
         a = self.array
         d = a.dimension
         D = d * (d + 1) // 2
-        E0 = self.operator.matrix(None, sparse=False)
-        sub = subspaces(E0, "E(0)", self.rtol)
+        # the sparse path targets large near-square cells; strongly hyper- or
+        # hypostatic cells have large null spaces, which a dense SVD handles better
+        sparse = self.solver == "sparse" or (
+            self.solver == "auto"
+            and a.n_unknowns > SPARSE_ANALYSIS_LIMIT
+            and abs(a.n_unknowns - a.n_equations) <= 64
+        )
+        self.sparse = sparse
+        sub = None
+        if sparse:
+            try:
+                sub = sparse_subspaces(self.operator.matrix(None, sparse=True), "E(0)", self.rtol)
+            except ValueError as exc:
+                if self.solver == "sparse":
+                    raise AnalysisError(str(exc)) from None
+                self.sparse = sparse = False  # auto: fall back to the dense SVD
+        if sub is None:
+            sub = subspaces(self.operator.matrix(None, sparse=False), "E(0)", self.rtol)
         self._e0 = sub
         self.self_stress_basis: np.ndarray = sub.right_null
         self.zero_mode_basis: np.ndarray = sub.left_null
@@ -204,7 +230,7 @@ class PeriodicAnalysis:
         O(k) problem on a k = 0 self-stress ``Phi c`` is ``sum_b k_b R[b] c = 0``.
         """
         self._need()
-        G = self.operator.first_order_real()
+        G = self.operator.first_order_real(sparse=self.sparse)
         W = np.hstack([self.translation_basis, self.extra_zero_modes])
         return np.array([W.T @ Gb @ self.self_stress_basis for Gb in G])
 
@@ -320,6 +346,8 @@ class PeriodicAnalysis:
         return out
 
 
-def analyze(array: PeriodicArray, rtol: float = RANK_RTOL) -> PeriodicAnalysis:
-    """Shortcut for ``PeriodicAnalysis(array, rtol).compute()``."""
-    return PeriodicAnalysis(array, rtol).compute()
+def analyze(
+    array: PeriodicArray, rtol: float = RANK_RTOL, solver: str = "auto"
+) -> PeriodicAnalysis:
+    """Shortcut for ``PeriodicAnalysis(array, rtol, solver).compute()``."""
+    return PeriodicAnalysis(array, rtol, solver).compute()

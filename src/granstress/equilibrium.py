@@ -189,9 +189,11 @@ class EquilibriumOperator:
             out.append(self._assemble(v, sparse, np.complex128, with_g=False))
         return out
 
-    def first_order_real(self) -> list[np.ndarray]:
-        """Real matrices G_b with E(k) = E(0) - i sum_b k_b G_b + O(k^2) (dense)."""
-        return [np.real(1j * D) for D in self.derivative(sparse=False)]
+    def first_order_real(self, sparse: bool = False) -> list:
+        """Real matrices G_b with E(k) = E(0) - i sum_b k_b G_b + O(k^2)."""
+        if not sparse:
+            return [np.real(1j * D) for D in self.derivative(sparse=False)]
+        return [(1j * D).real for D in self.derivative(sparse=True)]
 
     def stress_map(self) -> np.ndarray:
         """Love-Weber map: the d x d stress of a k = 0 force state, shape (d, d, unknowns).

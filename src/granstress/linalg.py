@@ -173,3 +173,89 @@ def ext_gcd(a: int, b: int) -> tuple[int, int, int]:
     if a < 0:
         a, x0, y0 = -a, -x0, -y0
     return a, x0, y0
+
+
+#: Cells with more unknowns than this are analysed with the sparse solver by default.
+SPARSE_ANALYSIS_LIMIT = 2000
+
+
+def sparse_subspaces(
+    A, what: str, rtol: float = RANK_RTOL, k0: int = 8, max_k: int | None = None
+) -> Subspaces:
+    """Null spaces of a large sparse matrix by shift-invert Lanczos.
+
+    The symmetric augmented matrix ``B = [[0, A], [A^T, 0]]`` has eigenvalues
+    ``+-s_i`` (the singular values of A) and ``|m - n|`` extra zeros; its zero
+    eigenspace is ``left_null(A) (+) right_null(A)``. The eigenvalues of B closest to
+    0 are computed with ``scipy.sparse.linalg.eigsh`` in shift-invert mode (one sparse
+    LU of ``B - tau I`` with a small shift ``tau``), doubling their number until one
+    of them lies above the rank threshold; the rank rule is that of
+    :func:`decide_rank`, with ``s_max`` estimated by a few Lanczos steps on B. The
+    left and right parts of the zero eigenvectors are orthonormalised separately.
+
+    Working on B instead of ``A^T A`` keeps the accuracy of singular values near zero
+    at round-off times ``s_max`` (``A^T A`` would square it).
+
+    Returns
+    -------
+    Subspaces
+        ``range_`` is not computed for the sparse path (empty, shape (m, 0)).
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import eigsh
+
+    A = sp.csr_array(A, dtype=float)
+    m, n = A.shape
+    B = sp.block_array([[None, A], [A.T, None]], format="csc")
+    N = m + n
+    smax = float(abs(eigsh(B, k=1, which="LA", return_eigenvectors=False, tol=1e-6)[0]))
+    tol = rtol * max(smax, 1.0)
+    tau = -0.5 * tol  # shift just below zero: B - tau I is non-singular
+    k = min(k0, N - 2)
+    max_k = N - 2 if max_k is None else min(max_k, N - 2)
+    from scipy.sparse.linalg import ArpackNoConvergence
+
+    while True:
+        try:
+            vals, vecs = eigsh(
+                B, k=k, sigma=tau, which="LM", tol=1e-10, maxiter=500,
+                ncv=min(N - 1, max(2 * k + 1, 24)),
+            )  # fmt: skip
+        except ArpackNoConvergence as exc:
+            # the zero eigenvalues (mapped to 1/|tau|) converge first; clustered small
+            # non-zero ones may not: keep what converged if it settles the rank
+            vals, vecs = exc.eigenvalues, exc.eigenvectors
+            if len(vals) == 0 or np.all(np.abs(vals) <= tol):
+                raise ValueError(
+                    f"{what}: the sparse eigensolver did not converge "
+                    f"({len(vals)} of {k} eigenvalues); use the dense solver"
+                ) from None
+        order = np.argsort(np.abs(vals))
+        vals, vecs = vals[order], vecs[:, order]
+        zero = np.abs(vals) <= tol
+        if not np.all(zero) or k >= max_k:
+            break
+        k = min(2 * k, max_k)
+    nz = int(np.count_nonzero(zero))
+    Z = vecs[:, zero]
+    if nz:
+        # two steps of inverse iteration with B - tau I sharpen the (degenerate) zero
+        # eigenvectors from the Lanczos accuracy to round-off
+        from scipy.sparse.linalg import splu
+
+        lu = splu((B - tau * sp.eye_array(N, format="csc")).tocsc())
+        for _ in range(2):
+            Z, _r = np.linalg.qr(lu.solve(Z))
+    left, dl = orth(Z[:m], "left null", rtol=1e-6) if nz else (np.zeros((m, 0)), None)
+    right, dr = orth(Z[m:], "right null", rtol=1e-6) if nz else (np.zeros((n, 0)), None)
+    # rank = n - dim right null = m - dim left null
+    rank = n - right.shape[1]
+    kept = float(np.min(np.abs(vals[~zero]))) if np.any(~zero) else None
+    dropped = float(np.max(np.abs(vals[zero]))) if nz else (0.0 if rank < min(m, n) else None)
+    dec = RankDecision(f"{what} (sparse)", rank, min(m, n), tol, kept, dropped, rtol)
+    if right.shape[1] - left.shape[1] != n - m:
+        raise ValueError(
+            f"{what}: inconsistent sparse null spaces (left {left.shape[1]}, right "
+            f"{right.shape[1]}, shape {m} x {n}); use the dense solver"
+        )
+    return Subspaces(dec, right, left, np.zeros((m, 0)))
