@@ -338,7 +338,7 @@ def test_bad_rtol(value: str, capsys: pytest.CaptureFixture[str]) -> None:
 def test_analysis_failure_is_one_line(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    def broken(array, rtol):
+    def broken(array, rtol, solver="auto"):
         raise np.linalg.LinAlgError("SVD did not converge\nin Linear Least Squares")
 
     monkeypatch.setattr(cli_analyze, "analyze", broken)

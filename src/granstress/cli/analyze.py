@@ -92,6 +92,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         metavar="X",
         help=f"relative tolerance of every rank decision, 0 < X < 1 (default {RANK_RTOL:g})",
     )
+    p.add_argument(
+        "--solver",
+        choices=("auto", "dense", "sparse"),
+        default="auto",
+        help="null spaces of E(0): dense SVD, or sparse Lanczos for large cells "
+        "(default auto: sparse above 2000 unknowns)",
+    )
     p.set_defaults(func=run)
     return p
 
@@ -121,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
         0 on success (errors are raised as GranstressError).
     """
     array = load_array(args.file)
-    an = _guarded("analysis", lambda: analyze(array, rtol=args.rtol))
+    an = _guarded("analysis", lambda: analyze(array, rtol=args.rtol, solver=args.solver))
     cf = _guarded("closed-form check", lambda: closed_form_report(array, rtol=args.rtol))
     if args.json:
         text = _guarded("writing the report", lambda: json_report(an, closed_form=cf))
