@@ -392,33 +392,33 @@ class PeriodicArray:
         inside = np.all((frac > -1e-9) & (frac < 1 - 1e-9), axis=1)
         ts = grid[inside]
         assert len(ts) == det
-        key = {tuple(t): i for i, t in enumerate(ts)}
+        lo = grid.min(axis=0)
+        table = np.full(tuple(grid.max(axis=0) - lo + 1), -1, dtype=np.int64)
+        table[tuple((ts - lo).T)] = np.arange(det)
         M = self.n_grains
+        C = self.n_contacts
         names = tuple(f"{nm}@{','.join(map(str, t))}" for t in ts for nm in self.names)
-        centers = np.concatenate([self.centers + t @ self.lattice for t in ts])
-        bet, off, pts, nrm, fr = [], [], [], [], []
-        for ti, t in enumerate(ts):
-            target = t + self.offsets  # old-lattice cell of h, (C, d)
-            fr_t = target @ Sinv
-            cell = np.floor(fr_t + 1e-9).astype(np.int64)  # supercell offset
-            rem = target - cell @ S
-            for c in range(self.n_contacts):
-                j = key[tuple(rem[c])]
-                g, h = self.between[c]
-                bet.append((ti * M + g, j * M + h))
-                off.append(cell[c])
-            pts.append(self.points + t @ self.lattice)
-            nrm.append(self.normals)
-            fr.append(self.friction)
+        centers = (self.centers[None, :, :] + (ts @ self.lattice)[:, None, :]).reshape(-1, d)
+        target = ts[:, None, :] + self.offsets[None, :, :]  # old-lattice cell of h
+        cell = np.floor(target @ Sinv + 1e-9).astype(np.int64)  # supercell offset
+        rem = target - cell @ S  # h's copy inside the supercell
+        j = table[tuple((rem - lo).reshape(-1, d).T)].reshape(det, C)
+        ti = np.arange(det)[:, None]
+        bet = np.stack([ti * M + self.between[None, :, 0], j * M + self.between[None, :, 1]], -1)
+        bet = bet.reshape(-1, 2)
+        off = cell.reshape(-1, d)
+        pts = (self.points[None, :, :] + (ts @ self.lattice)[:, None, :]).reshape(-1, d)
+        nrm = np.tile(self.normals, (det, 1))
+        fr = np.tile(self.friction, det)
         return PeriodicArray(
             new_lat,
             names,
             centers,
-            np.array(bet),
-            np.array(off),
-            np.concatenate(pts),
-            np.concatenate(nrm),
-            np.concatenate(fr),
+            bet,
+            off,
+            pts,
+            nrm,
+            fr,
             self.description,
         )
 
