@@ -349,5 +349,14 @@ class PeriodicAnalysis:
 def analyze(
     array: PeriodicArray, rtol: float = RANK_RTOL, solver: str = "auto"
 ) -> PeriodicAnalysis:
-    """Shortcut for ``PeriodicAnalysis(array, rtol, solver).compute()``."""
-    return PeriodicAnalysis(array, rtol, solver).compute()
+    """``PeriodicAnalysis(array, rtol, solver).compute()``, computed once per array.
+
+    Arrays are immutable, so the analysis of the same array object with the same
+    options is kept on the array, like its other derived geometry, and reused (the
+    slab, continuum and command-line layers all ask for it).
+    """
+    per_array = array.__dict__.setdefault("_analyses", {})
+    key = (float(rtol), solver)
+    if key not in per_array:
+        per_array[key] = PeriodicAnalysis(array, rtol, solver).compute()
+    return per_array[key]
