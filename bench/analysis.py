@@ -23,8 +23,8 @@ def run(quick: bool) -> list[dict]:
     """Time both solvers; returns one row per cell size."""
     import numpy as np
 
-    from granstress.analysis import analyze
-    from granstress.generators import generate
+    from granstress.model.generators import generate
+    from granstress.periodic.analysis import analyze
 
     base = generate("triangular", seed=3)
     sizes = (10, 20, 30) if quick else (10, 20, 40, 80, 120)

@@ -48,13 +48,13 @@ FCC_DEPTH = 20
 def triangular():
     """The regular triangular array of the generators (fallback: the same by hand)."""
     try:
-        from granstress.generators import generate
+        from granstress.model.generators import generate
 
         return generate("triangular")
     except ImportError:  # pragma: no cover - generators are part of the package
         import numpy as np
 
-        from granstress.model import ArrayBuilder
+        from granstress.model.array import ArrayBuilder
 
         lat = np.array([[1.0, 0.0], [-0.5, np.sqrt(3) / 2]])
         b = ArrayBuilder(lat)
@@ -69,14 +69,14 @@ def triangular():
 
 def fcc():
     """The regular fcc array of aspherical frictionless grains (z = 12, GL)."""
-    from granstress.generators import generate
+    from granstress.model.generators import generate
 
     return generate("fcc")
 
 
 def cubic():
     """Frictionless spheres on a simple cubic lattice (z = 6 = 2d, FPA)."""
-    from granstress.generators import generate
+    from granstress.model.generators import generate
 
     return generate("cubic")
 
@@ -94,9 +94,9 @@ def run_case(kind: str, n: int) -> dict:
     """
     import numpy as np
 
-    import granstress.response  # noqa: F401  (imported before timing)
-    import granstress.solve  # noqa: F401
-    from granstress.slab import build_slab
+    import granstress.transmission.response  # noqa: F401  (imported before timing)
+    import granstress.transmission.solve  # noqa: F401
+    from granstress.transmission.slab import build_slab
 
     arr = cubic() if kind == "cubic3d" else fcc() if kind.endswith("3d") else triangular()
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -312,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
         msg = r.get("error") or f"{r['total_s']:.3f} s, residual {r.get('residual', 0):.1e}"
         print(f"  {kind:10s} {n:>11,d} grains: {msg}", file=sys.stderr, flush=True)
     if not args.no_cli:
-        from granstress.io import dumps_array
+        from granstress.model.io import dumps_array
 
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "triangular.json")

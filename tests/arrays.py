@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from granstress.model import ArrayBuilder, PeriodicArray
+from granstress.model.array import ArrayBuilder, PeriodicArray
 
 S3 = np.sqrt(3.0)
-EXAMPLES = Path(__file__).resolve().parents[2] / "shared" / "spec" / "examples"
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def honeycomb(c=(0.0, 0.0)) -> PeriodicArray:

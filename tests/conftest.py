@@ -10,20 +10,18 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-from granstress.model import ArrayBuilder, PeriodicArray
+from granstress.model.array import ArrayBuilder, PeriodicArray
 
 # Every hypothesis test is derandomised (reproducible), whatever its own settings say.
 settings.register_profile("granstress", derandomize=True, deadline=None)
 settings.load_profile("granstress")
 
-SPEC_EXAMPLES = Path(__file__).resolve().parents[2] / "shared" / "spec" / "examples"
+SPEC_EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def load_example(name: str) -> PeriodicArray:
     """A spec example built through the plain builder (no io module)."""
     path = SPEC_EXAMPLES / f"{name}.json"
-    if not path.exists():
-        pytest.skip(f"spec example {name} not available")
     j = json.loads(path.read_text())
     b = ArrayBuilder(j["lattice"], j.get("description", ""))
     for g in j["grains"]:

@@ -7,15 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _ruff() -> list[str]:
     exe = shutil.which("ruff") or str(Path(sys.executable).with_name("ruff"))
-    if not Path(exe).exists():
-        pytest.skip("ruff is not installed")
+    assert Path(exe).exists(), "ruff is not installed (it is in the test extra)"
     return [exe]
 
 

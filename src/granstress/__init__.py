@@ -1,13 +1,17 @@
 """granstress: statics of rigid-grain packings.
 
-Layers: :mod:`~granstress.model` -> :mod:`~granstress.equilibrium` ->
-:mod:`~granstress.analysis` -> finite slabs and continuum -> I/O, plotting, CLI.
+One subpackage per layer; each imports only from the layers before it:
+
+``core`` (errors, tolerances, linear algebra, JSON) -> ``model`` (arrays, generators,
+file I/O) -> ``periodic`` (E(k), analysis, characteristics, closed forms) ->
+``transmission`` (slabs, solvers, responses, continuum, dispersion) -> ``plot`` ->
+``report`` -> ``cli``.
 """
 
-from .analysis import PeriodicAnalysis, analyze
-from .errors import AnalysisError, GranstressError, InputError, SingularSystemError
-from .model import ArrayBuilder, PeriodicArray
-from .slab import Slab, build_slab
+from granstress.core.errors import AnalysisError, GranstressError, InputError, SingularSystemError
+from granstress.model.array import ArrayBuilder, PeriodicArray
+from granstress.periodic.analysis import PeriodicAnalysis, analyze
+from granstress.transmission.slab import Slab, build_slab
 
 __all__ = [
     "AnalysisError",

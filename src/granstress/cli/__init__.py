@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import GranstressError
+from granstress.core.errors import GranstressError
 
 #: Sub-command modules, in the order shown by ``granstress --help``.
 COMMANDS = ("analyze", "lattice", "respond", "modes", "reproduce")
@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every available sub-command registered."""
     import importlib
 
-    from .. import __version__
+    from granstress import __version__
 
     p = _Parser(
         prog="granstress",

@@ -25,11 +25,11 @@ from rich.console import Console, RenderableType
 from rich.table import Table
 from rich.text import Text
 
-from ..analysis import PeriodicAnalysis, analyze
-from ..closedforms import closed_form_report
-from ..errors import AnalysisError, GranstressError
-from ..io import load_array
-from ..linalg import RANK_RTOL, RankDecision
+from granstress.core.errors import AnalysisError, GranstressError
+from granstress.core.linalg import RANK_RTOL, RankDecision
+from granstress.model.io import load_array
+from granstress.periodic.analysis import PeriodicAnalysis, analyze
+from granstress.periodic.closedforms import closed_form_report
 
 _T = TypeVar("_T")
 

@@ -17,9 +17,9 @@ import math
 import sys
 from typing import Any
 
-from ..errors import InputError
-from ..generators import DIMENSIONS, GENERATORS, PARAMETERS, Parameter, generate
-from ..io import dumps_array
+from granstress.core.errors import InputError
+from granstress.model.generators import DIMENSIONS, GENERATORS, PARAMETERS, Parameter, generate
+from granstress.model.io import dumps_array
 
 #: Every parameter name that some generator accepts (named options), seed excluded.
 _NAMED = sorted({p.name for ps in PARAMETERS.values() for p in ps} - {"seed"})

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from granstress.core.errors import InputError
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -53,9 +53,14 @@ def _int(value: str, field: str, low: int) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``granstress modes``."""
-    from ..dispersion import brillouin_zone, dispersion, small_q_rays, warnings
-    from ..errors import AnalysisError
-    from ..io import load_array
+    from granstress.core.errors import AnalysisError
+    from granstress.model.io import load_array
+    from granstress.transmission.dispersion import (
+        brillouin_zone,
+        dispersion,
+        small_q_rays,
+        warnings,
+    )
 
     layer = tuple(_int(v, "layer", -(10**6)) for v in args.layer)
     n = _int(args.samples, "samples", 3)

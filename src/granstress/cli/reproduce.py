@@ -48,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; returns the exit code."""
-    from ..report import build_report
+    from granstress.report import build_report
 
     result = build_report(args.out, quick=args.quick, seed=args.seed, progress=not args.no_progress)
     n_fail = sum(not s.passed for s in result.sections)

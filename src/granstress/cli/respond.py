@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import GranstressError, InputError, SingularSystemError
+from granstress.core.errors import GranstressError, InputError, SingularSystemError
 
 LOADS = ("point", "distributed", "gravity")
 
@@ -236,8 +236,8 @@ def run(args: argparse.Namespace) -> int:
         0 on success (errors are raised as GranstressError).
     """
     t_start = time.perf_counter()
-    from ..io import load_array
-    from ..slab import build_slab
+    from granstress.model.io import load_array
+    from granstress.transmission.slab import build_slab
 
     timings: dict[str, float] = {}
     width = _ints(args.width, "width")
@@ -265,7 +265,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("width", f"a {d}D slab takes {what}")
     layer_choice = None
     if auto_layer:
-        from ..solve import stable_layer
+        from granstress.transmission.solve import stable_layer
 
         t0 = time.perf_counter()
         layer_choice = stable_layer(array)
@@ -348,7 +348,7 @@ def _law(array: Any, predicted: list[dict]) -> tuple[dict, list[str]]:
     """The constitutive law of the array as the continuum route sees it, and plain
     warnings when it cannot give rays: not statically determinate, elliptic, or
     fragile (a predicted ray in tension)."""
-    from ..analysis import analyze
+    from granstress.periodic.analysis import analyze
 
     an = analyze(array)
     ch = an.characteristics
@@ -394,7 +394,7 @@ def _mode_warnings(array: Any, depth: int, layer_v: list[int], conditioning: dic
     amp = conditioning.get("amplification")
     if amp is not None and np.isfinite(amp) and amp < GROWTH_WARNING:
         return []
-    from ..dispersion import warnings as mode_warnings
+    from granstress.transmission.dispersion import warnings as mode_warnings
 
     layer = tuple(layer_v) if layer_v else (1, 0)
     try:
@@ -409,7 +409,7 @@ def _plot(resp: Any, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..response import plot_network
+    from granstress.transmission.response import plot_network
 
     if resp.slab.dimension != 2:
         raise InputError("plot", "the force-network figure is drawn for 2D slabs")

@@ -16,10 +16,10 @@ True
 
 from __future__ import annotations
 
-from . import sections as _s
-from . import transmission as _t
-from .core import Check, Figure, Section, Settings, Table
-from .runner import ReportResult, SectionSpec, build_report, run_section
+from granstress.report import sections as _s
+from granstress.report import transmission as _t
+from granstress.report.core import Check, Figure, Section, Settings, Table
+from granstress.report.runner import ReportResult, SectionSpec, build_report, run_section
 
 #: Every section of the report, in order.
 SECTIONS: tuple[SectionSpec, ...] = (
@@ -27,42 +27,42 @@ SECTIONS: tuple[SectionSpec, ...] = (
         "counting",
         "Counting: minimal coordination and supported stresses",
         _s.COUNTING_PAPER,
-        ("generators",),
+        ("model.generators",),
         _s.compute_counting,
     ),
     SectionSpec(
         "triangular",
         "2D frictionless aspherical grains: Tr(P.S) = 0",
         _s.TRIANGULAR_PAPER,
-        ("generators", "closedforms"),
+        ("model.generators", "periodic.closedforms"),
         _s.compute_triangular,
     ),
     SectionSpec(
         "fcc",
         "3D distorted fcc: the six circuit equations",
         _s.FCC_PAPER,
-        ("generators", "closedforms"),
+        ("model.generators", "periodic.closedforms"),
         _s.compute_fcc,
     ),
     SectionSpec(
         "cubic",
         "Frictionless spheres on sheared cubic lattices: FPA iff orthogonal",
         _s.CUBIC_PAPER,
-        ("generators",),
+        ("model.generators",),
         _s.compute_cubic,
     ),
     SectionSpec(
         "friction",
         "Frictional honeycomb and diamond: DL at c = 0, linear law at c != 0",
         _s.FRICTION_PAPER,
-        ("generators", "closedforms"),
+        ("model.generators", "periodic.closedforms"),
         _s.compute_friction,
     ),
     SectionSpec(
         "classes",
         "Universality classes: N:sigma + div T:sigma = 0",
         _s.CLASSES_PAPER,
-        ("generators", "closedforms"),
+        ("model.generators", "periodic.closedforms"),
         _s.compute_classes,
     ),
     SectionSpec(
@@ -76,7 +76,7 @@ SECTIONS: tuple[SectionSpec, ...] = (
         "mohr",
         "Discussion: mu of eq. 16 and the Mohr-Coulomb angle",
         _s.MOHR_PAPER,
-        ("mohr", "generators"),
+        ("periodic.mohr", "model.generators"),
         _s.compute_mohr,
     ),
 )

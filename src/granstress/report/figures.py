@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure as MplFigure
 
-from .core import Figure
+from granstress.report.core import Figure
 
 #: (line style, marker) pairs that keep series apart in grey print.
 STYLES: tuple[tuple[str, str], ...] = (

@@ -17,7 +17,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from .core import GENERATOR_TAG, REPORT_FORMAT, Section, fmt, jsonable
+from granstress.report.core import GENERATOR_TAG, REPORT_FORMAT, Section, fmt, jsonable
 
 _CODE = re.compile(r"`([^`]+)`")
 

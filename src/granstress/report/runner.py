@@ -23,9 +23,9 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from ..errors import InputError
-from .core import GENERATOR_TAG, Section, Settings, Unavailable, require
-from .render import RunInfo, render_html, render_json, render_markdown
+from granstress.core.errors import InputError
+from granstress.report.core import GENERATOR_TAG, Section, Settings, Unavailable, require
+from granstress.report.render import RunInfo, render_html, render_json, render_markdown
 
 
 @dataclass(frozen=True)
@@ -228,12 +228,12 @@ def build_report(
     InputError
         Bad seed or destination.
     """
-    from .. import __version__
+    from granstress import __version__
 
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError("--seed", f"must be a non-negative integer, got {seed!r}")
     if specs is None:
-        from . import SECTIONS
+        from granstress.report import SECTIONS
 
         specs = SECTIONS
     out = Path(out).expanduser().absolute()

@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import PeriodicAnalysis, analyze
-from ..linalg import to_mandel
-from ..model import PeriodicArray
-from . import figures as F
-from .core import (
+from granstress.core.linalg import to_mandel
+from granstress.model.array import PeriodicArray
+from granstress.periodic.analysis import PeriodicAnalysis, analyze
+from granstress.report import figures as F
+from granstress.report.core import (
     Check,
     Section,
     Settings,
@@ -176,7 +176,7 @@ def _supercells(d: int, quick: bool) -> list[np.ndarray]:
 
 def compute_counting(sec: Section, st: Settings) -> None:
     """Counting table (z_m) and the M-independence of the number of supported stresses."""
-    gen = require("generators", "GENERATORS")
+    gen = require("model.generators", "GENERATORS")
     seeds = st.seeds(1, len(_COUNT_ROWS))
     rows = []
     zrows = []
@@ -463,9 +463,9 @@ def _perm_sign(p: tuple[int, ...]) -> int:
 
 def compute_triangular(sec: Section, st: Settings) -> None:
     """Tr(P.S) = 0 against the engine, chirality of P, the FPA special case."""
-    gen = require("generators", "triangular")
+    gen = require("model.generators", "triangular")
     cf = require(
-        "closedforms",
+        "periodic.closedforms",
         "triangular_law",
         "triangular_order_parameter",
         "triangular_geometry",
@@ -779,8 +779,8 @@ FCC_PAPER = (
 
 def compute_fcc(sec: Section, st: Settings) -> None:
     """The six circuit equations of distorted fcc, their rank, against the engine."""
-    gen = require("generators", "fcc")
-    cf = require("closedforms", "fcc_circuit_equations", "fcc_paper_equations")
+    gen = require("model.generators", "fcc")
+    cf = require("periodic.closedforms", "fcc_circuit_equations", "fcc_paper_equations")
     n = st.n(10, 1000)
     seeds = st.seeds(20, n)
     worst_dist = 0.0
@@ -915,8 +915,8 @@ def _iso_closed(a: np.ndarray) -> float:
 
 def compute_cubic(sec: Section, st: Settings) -> None:
     """Sheared cubic / square arrays of frictionless spheres: supported stresses, FPA."""
-    gen = require("generators", "cubic", "square_disks")
-    from ..model import ArrayBuilder
+    gen = require("model.generators", "cubic", "square_disks")
+    from granstress.model.array import ArrayBuilder
 
     shears = np.linspace(-1.0, 1.0, st.n(9, 41))
     curves: dict[int, tuple[list[float], list[float]]] = {2: ([], []), 3: ([], [])}
@@ -1111,8 +1111,8 @@ def _random_c(rng: np.random.Generator, d: int, lo: float = 0.02, hi: float = 0.
 
 def compute_friction(sec: Section, st: Settings) -> None:
     """Honeycomb and diamond: DL at c = 0, the linear laws at c != 0, the engine's rank."""
-    gen = require("generators", "honeycomb", "diamond", "intracell_displacement")
-    cf = require("closedforms", "honeycomb_law", "diamond_law")
+    gen = require("model.generators", "honeycomb", "diamond", "intracell_displacement")
+    cf = require("periodic.closedforms", "honeycomb_law", "diamond_law")
     n = st.n(8, 500)
     rng = st.rng(40)
     summary = []
@@ -1175,7 +1175,7 @@ def compute_friction(sec: Section, st: Settings) -> None:
         )
         % 180.0
     )
-    from .core import match_lines
+    from granstress.report.core import match_lines
 
     _, ray_dev = match_lines(
         rays, np.array([[np.cos(np.radians(t)), np.sin(np.radians(t))] for t in lat_dirs])
@@ -1546,8 +1546,8 @@ def _paper_class(arr: PeriodicArray, kind: str | None, cf: Any) -> str:
 
 def compute_classes(sec: Section, st: Settings) -> None:
     """Every built-in array: class, counts, #N, #T, rays; the general form eq. 15."""
-    gen = require("generators", "GENERATORS")
-    cf = require("closedforms", "detect_kind")
+    gen = require("model.generators", "GENERATORS")
+    cf = require("periodic.closedforms", "detect_kind")
     rows = []
     polar: list[tuple[str, np.ndarray]] = []
     mism = 0
@@ -1740,8 +1740,10 @@ def _max_obliquity(sigma: np.ndarray) -> tuple[float, float]:
 
 def compute_mohr(sec: Section, st: Settings) -> None:
     """mu of eq. 16 against the Mohr-Coulomb angle (mohr.py) and a direct search."""
-    mohr = require("mohr", "mu_from_ratio", "angle_from_ratio", "mu_from_stress", "law_friction")
-    gen = require("generators", "GENERATORS")
+    mohr = require(
+        "periodic.mohr", "mu_from_ratio", "angle_from_ratio", "mu_from_stress", "law_friction"
+    )
+    gen = require("model.generators", "GENERATORS")
     rng = st.rng(70)
     ratios = [1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 10.0, 20.0]
     rows = []
@@ -1844,7 +1846,7 @@ def compute_mohr(sec: Section, st: Settings) -> None:
         mu_dev = max(mu_dev, abs(float(mohr.mu_from_stress(sig)) - float(lf.mu_min)))
         half = float(lf.ray_half_angle)
         pred = np.array([np.cos(half) * e + s * np.sin(half) * ep for s in (1.0, -1.0)])
-        from .core import match_lines
+        from granstress.report.core import match_lines
 
         _, dev = match_lines(an.rays, pred)
         if not lf.fpa:

@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import analyze
-from . import figures as F
-from .core import (
+from granstress.periodic.analysis import analyze
+from granstress.report import figures as F
+from granstress.report.core import (
     Check,
     Section,
     Settings,
@@ -41,7 +41,13 @@ TRANSMISSION_PAPER = (
     "(rays) of the equations when they are hyperbolic."
 )
 
-REQUIRES: tuple[str, ...] = ("generators", "slab", "solve", "response", "continuum")
+REQUIRES: tuple[str, ...] = (
+    "model.generators",
+    "transmission.slab",
+    "transmission.solve",
+    "transmission.response",
+    "transmission.continuum",
+)
 
 #: Largest accepted angle (degrees) between a measured and a predicted ray.
 ANGLE_TOL_DEG = 1.0
@@ -101,8 +107,16 @@ def _loaded_rays(rays: list[dict]) -> list[dict]:
     """Rays that carry load into the slab (surface rays and zero shares dropped)."""
     out = []
     for r in rays:
-        share = r.get("share")
-        if r.get("surface") or share is None or abs(float(share)) < 1e-6:
+        share = r.get(
+            "share",
+        )
+        if (
+            r.get(
+                "surface",
+            )
+            or share is None
+            or abs(float(share)) < 1e-6
+        ):
             continue
         out.append(r)
     return out
@@ -129,12 +143,12 @@ def _wrapped(u: np.ndarray, period: float | None) -> np.ndarray:
 def compute_transmission(sec: Section, st: Settings) -> None:
     """Slabs of two GL arrays (spheres; aspherical grains), an FPA and a DL array:
     networks, profiles, rays, dispersion."""
-    gen = require("generators", "GENERATORS")
-    slab_mod = require("slab", "build_slab")
-    require("solve", "solve")
-    resp_mod = require("response", "plot_network")
-    cont = require("continuum", "predicted_rays")
-    disp_mod = optional("dispersion", "dispersion", "brillouin_zone", "small_q_rays")
+    gen = require("model.generators", "GENERATORS")
+    slab_mod = require("transmission.slab", "build_slab")
+    require("transmission.solve", "solve")
+    resp_mod = require("transmission.response", "plot_network")
+    cont = require("transmission.continuum", "predicted_rays")
+    disp_mod = optional("transmission.dispersion", "dispersion", "brillouin_zone", "small_q_rays")
 
     rows = []
     ray_rows = []
@@ -158,7 +172,7 @@ def compute_transmission(sec: Section, st: Settings) -> None:
     for case in _cases(st):
         raw = gen.GENERATORS[case["name"]](**case["params"])
         if case["layer"] == "auto":  # the cut whose slab has no growing mode
-            from ..solve import stable_layer
+            from granstress.transmission.solve import stable_layer
 
             case = {**case, "layer": stable_layer(raw).layer}
             case["label"] += f", layers {case['layer']} (stable_layer)"
@@ -174,7 +188,9 @@ def compute_transmission(sec: Section, st: Settings) -> None:
         md = np.array([r["direction"] for r in meas]).reshape(-1, 2)
         pdirs = np.array([r["direction"] for r in pred]).reshape(-1, 2)
         pairing, worst_angle = match_lines(md, pdirs)
-        share_dev = float("inf")
+        share_dev = float(
+            "inf",
+        )
         if len(meas) == len(pred) and meas:
             share_dev = max(
                 abs(float(meas[i]["share"]) - float(pred[j]["share"]))
@@ -347,7 +363,7 @@ def compute_transmission(sec: Section, st: Settings) -> None:
     if disp_mod is None:
         sec.add(
             Check(
-                "granstress.dispersion available (slab modes)",
+                "granstress.transmission.dispersion available (slab modes)",
                 1.0,
                 0.0,
                 "module missing: no dispersion figure",
@@ -580,7 +596,13 @@ def _stability(sec: Section, st: Settings, gen: Any, disp_mod: Any) -> tuple[dic
         )
     )
     sec.results["stability"] = rows
-    hc_rows = [r for r in rows if r[0].startswith("honeycomb")]
+    hc_rows = [
+        r
+        for r in rows
+        if r[0].startswith(
+            "honeycomb",
+        )
+    ]
     hc_grow = sum(r[3] == "yes" for r in hc_rows)
     sec.text.append(
         f"Stability of downward propagation. Of {n} random aspherical triangular arrays "

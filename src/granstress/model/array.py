@@ -1,0 +1,493 @@
+"""Periodic arrays of rigid grains: grains, contacts and the lattice.
+
+The model layer is immutable: a :class:`PeriodicArray` is built once (from Python
+through :class:`ArrayBuilder`, or from a file through :mod:`granstress.io`) and
+validated on construction; its numpy arrays are read-only.
+
+Conventions (see ``docs/theory.md``):
+
+* ``lattice[i]`` is the i-th lattice vector (rows), absolute coordinates.
+* A contact ``(g, h, offset n)`` joins grain ``g`` of cell 0 to grain ``h`` of the
+  cell translated by ``R_n = n @ lattice``. Its ``point`` is given in the frame where
+  ``g`` sits in cell 0 and its ``normal`` points out of ``g`` towards ``h``.
+* The unknown of a contact is the force ``f`` that ``g`` exerts on ``h``: ``phi * n``
+  (frictionless, ``phi > 0`` compressive) or an arbitrary d-vector (perfect friction).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from granstress.core.errors import InputError
+
+#: Relative tolerance (in units of the array's length scale) under which a contact
+#: normal line is taken to pass through the grain centre (sphere detection) and
+#: under which two points coincide.
+GEOMETRY_RTOL = 1e-9
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+def _as_float(value, name: str, shape: tuple[int, int]) -> np.ndarray:
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(name, "must be numbers") from None
+    if a.shape != shape:
+        raise InputError(name, f"must have shape {shape}")
+    return a
+
+
+def _finite(name: str, a: np.ndarray) -> None:
+    if not np.all(np.isfinite(a)):
+        raise InputError(name, "must contain finite numbers (no NaN or inf)")
+
+
+@dataclass(frozen=True, eq=False)
+class PeriodicArray:
+    """An immutable periodic array of rigid grains.
+
+    Parameters
+    ----------
+    lattice : array_like, shape (d, d)
+        Lattice vectors, one per row.
+    names : sequence of str
+        Unique grain names.
+    centers : array_like, shape (M, d)
+        Grain reference points (centres of mass) in cell 0.
+    between : array_like of int, shape (C, 2)
+        Grain indices ``(g, h)`` of each contact.
+    offsets : array_like of int, shape (C, d)
+        Cell offset of ``h`` for each contact.
+    points : array_like, shape (C, d)
+        Contact points in the frame of ``g`` in cell 0.
+    normals : array_like, shape (C, d)
+        Contact normals (normalised on construction), from ``g`` towards ``h``.
+    friction : array_like of bool, shape (C,)
+        ``True`` for perfectly rough contacts.
+    description : str
+        Free text.
+
+    Raises
+    ------
+    InputError
+        If any field is malformed; the message names the field.
+    """
+
+    lattice: np.ndarray
+    names: tuple[str, ...]
+    centers: np.ndarray
+    between: np.ndarray
+    offsets: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    friction: np.ndarray
+    description: str = ""
+    _index: dict[str, int] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        try:
+            lat = np.asarray(self.lattice, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError("lattice", "must be d lattice vectors of d numbers") from None
+        if lat.ndim != 2 or lat.shape[0] != lat.shape[1] or lat.shape[0] not in (2, 3):
+            raise InputError("lattice", "must be d lattice vectors of length d, d = 2 or 3")
+        d = lat.shape[0]
+        _finite("lattice", lat)
+        sv = np.linalg.svd(lat, compute_uv=False)
+        if sv[-1] <= 1e-12 * sv[0] or sv[0] == 0:
+            raise InputError("lattice", "lattice vectors are linearly dependent (singular lattice)")
+        names = tuple(self.names)
+        if len(names) == 0:
+            raise InputError("grains", "at least one grain is required")
+        seen: dict[str, int] = {}
+        for i, nm in enumerate(names):
+            if not isinstance(nm, str) or nm == "":
+                raise InputError(f"grains[{i}].name", "must be a non-empty string")
+            if nm in seen:
+                raise InputError(f"grains[{i}].name", f"duplicate grain name {nm!r}")
+            seen[nm] = i
+        cen = _as_float(self.centers, "grains[].center", (len(names), d))
+        _finite("grains[].center", cen)
+        C = len(self.between)
+        if C == 0:
+            raise InputError("contacts", "at least one contact is required")
+        try:
+            bet = np.asarray(self.between).reshape(C, 2)
+        except ValueError:
+            raise InputError("contacts[].between", "must be pairs of grains") from None
+        if not np.issubdtype(bet.dtype, np.integer):
+            raise InputError("contacts[].between", "must be grain indices")
+        off = np.asarray(self.offsets)
+        if off.shape != (C, d):
+            raise InputError("contacts[].offset", f"must be {d} integers")
+        if off.dtype == bool or not np.issubdtype(off.dtype, np.number):
+            raise InputError("contacts[].offset", "must be integers")
+        if not np.all(np.isfinite(off)) or not np.all(np.equal(np.mod(off, 1), 0)):
+            bad = int(np.flatnonzero(~np.all(np.equal(np.mod(off, 1), 0), axis=1))[0])
+            raise InputError(f"contacts[{bad}].offset", "must be integers")
+        off = off.astype(np.int64)
+        pts = _as_float(self.points, "contacts[].point", (C, d))
+        nrm = _as_float(self.normals, "contacts[].normal", (C, d))
+        for c in range(C):
+            _finite(f"contacts[{c}].point", pts[c])
+            _finite(f"contacts[{c}].normal", nrm[c])
+        for c in range(C):
+            for side in (0, 1):
+                if not 0 <= bet[c, side] < len(names):
+                    raise InputError(f"contacts[{c}].between[{side}]", "unknown grain index")
+        nn = np.linalg.norm(nrm, axis=1)
+        for c in range(C):
+            if nn[c] <= 1e-12:
+                raise InputError(f"contacts[{c}].normal", "must not be the zero vector")
+            if bet[c, 0] == bet[c, 1] and not np.any(off[c]):
+                raise InputError(
+                    f"contacts[{c}]", "a grain cannot touch itself in its own cell (offset 0)"
+                )
+        fr_raw = np.asarray(self.friction)
+        if fr_raw.shape != (C,) or fr_raw.dtype != bool:
+            raise InputError("contacts[].friction", f"must be {C} booleans")
+        fr = fr_raw
+        object.__setattr__(self, "lattice", _readonly(lat))
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "centers", _readonly(cen))
+        object.__setattr__(self, "between", _readonly(bet))
+        object.__setattr__(self, "offsets", _readonly(off))
+        object.__setattr__(self, "points", _readonly(pts))
+        object.__setattr__(self, "normals", _readonly(nrm / nn[:, None]))
+        object.__setattr__(self, "friction", _readonly(fr))
+        object.__setattr__(self, "_index", seen)
+
+    # ------------------------------------------------------------------ basics
+    @property
+    def dimension(self) -> int:
+        """Space dimension d."""
+        return int(self.lattice.shape[0])
+
+    @property
+    def n_grains(self) -> int:
+        """Number of grains per cell, M."""
+        return len(self.names)
+
+    @property
+    def n_contacts(self) -> int:
+        """Number of contacts per cell, C."""
+        return int(self.between.shape[0])
+
+    @property
+    def volume(self) -> float:
+        """Cell volume (area in 2D)."""
+        return float(abs(np.linalg.det(self.lattice)))
+
+    @property
+    def length_scale(self) -> float:
+        """Characteristic length ``V**(1/d)`` used to non-dimensionalise torques."""
+        return self.volume ** (1.0 / self.dimension)
+
+    def index(self, name: str) -> int:
+        """Index of the grain called ``name``."""
+        try:
+            return self._index[name]
+        except KeyError:
+            raise KeyError(f"unknown grain {name!r}") from None
+
+    # ----------------------------------------------------------- derived geometry
+    @cached_property
+    def translations(self) -> np.ndarray:
+        """Cartesian cell translations ``R_n = n @ lattice`` of every contact, (C, d)."""
+        return _readonly(self.offsets @ self.lattice)
+
+    @cached_property
+    def branch_vectors(self) -> np.ndarray:
+        """Branch vectors ``l = x_h + R_n - x_g`` of every contact, (C, d)."""
+        g, h = self.between[:, 0], self.between[:, 1]
+        return _readonly(self.centers[h] + self.translations - self.centers[g])
+
+    @cached_property
+    def arms_g(self) -> np.ndarray:
+        """Contact point relative to the centre of ``g``, (C, d)."""
+        return _readonly(self.points - self.centers[self.between[:, 0]])
+
+    @cached_property
+    def arms_h(self) -> np.ndarray:
+        """Contact point relative to the centre of ``h`` (in h's own cell), (C, d)."""
+        return _readonly(self.points - self.translations - self.centers[self.between[:, 1]])
+
+    @cached_property
+    def unknowns_per_contact(self) -> np.ndarray:
+        """d' of every contact: d for perfect friction, 1 for frictionless."""
+        return _readonly(np.where(self.friction, self.dimension, 1).astype(np.int64))
+
+    @cached_property
+    def column_offsets(self) -> np.ndarray:
+        """First column of each contact in the equilibrium matrix, length C + 1."""
+        return _readonly(np.concatenate([[0], np.cumsum(self.unknowns_per_contact)]))
+
+    @cached_property
+    def is_sphere(self) -> np.ndarray:
+        """Per grain: every contact frictionless with its normal line through the centre.
+
+        Such grains (spheres, disks) have identically zero torque equations, which
+        are dropped. The test uses ``GEOMETRY_RTOL * length_scale``.
+        """
+        tol = GEOMETRY_RTOL * self.length_scale
+        sph = np.ones(self.n_grains, dtype=bool)
+        n = self.normals
+        for arms, col in ((self.arms_g, 0), (self.arms_h, 1)):
+            mom = _cross_norm(arms, n)
+            bad = self.friction | (mom > tol)
+            np.logical_and.at(sph, self.between[:, col], ~bad)
+        return _readonly(sph)
+
+    @property
+    def n_unknowns(self) -> int:
+        """Contact-force unknowns per cell."""
+        return int(self.column_offsets[-1])
+
+    @property
+    def torque_rows_per_grain(self) -> int:
+        """(d^2 - d)/2: 1 in 2D, 3 in 3D."""
+        d = self.dimension
+        return d * (d - 1) // 2
+
+    @property
+    def n_equations(self) -> int:
+        """Force and torque balance equations per cell that are not identically zero."""
+        d = self.dimension
+        return self.n_grains * d + int(np.count_nonzero(~self.is_sphere)) * (d * (d - 1) // 2)
+
+    @property
+    def coordination(self) -> float:
+        """Mean number of contacts per grain (each contact counts for both grains)."""
+        return 2.0 * self.n_contacts / self.n_grains
+
+    @property
+    def minimal_coordination(self) -> float:
+        """z_m = (d^2 + d)/d' for the grains at hand (2d for frictionless spheres).
+
+        For a mixture the value is the one that makes unknowns equal equations,
+        ``2 * equations / (mean d' * M)``.
+        """
+        dprime = float(np.mean(self.unknowns_per_contact))
+        return 2.0 * self.n_equations / (self.n_grains * dprime)
+
+    # ------------------------------------------------------------ transformations
+    def transformed(
+        self,
+        rotation: np.ndarray | None = None,
+        shift: Sequence[float] | None = None,
+        scale: float = 1.0,
+    ) -> PeriodicArray:
+        """A rigidly rotated, translated and uniformly scaled copy."""
+        d = self.dimension
+        Q = np.eye(d) if rotation is None else np.asarray(rotation, dtype=float)
+        s = np.zeros(d) if shift is None else np.asarray(shift, dtype=float)
+        return PeriodicArray(
+            lattice=scale * self.lattice @ Q.T,
+            names=self.names,
+            centers=scale * self.centers @ Q.T + s,
+            between=self.between,
+            offsets=self.offsets,
+            points=scale * self.points @ Q.T + s,
+            normals=self.normals @ Q.T,
+            friction=self.friction,
+            description=self.description,
+        )
+
+    def with_basis(self, U: np.ndarray) -> PeriodicArray:
+        """Same array described with the lattice basis ``U @ lattice`` (U unimodular)."""
+        U = np.asarray(U)
+        if U.shape != (self.dimension,) * 2 or round(abs(np.linalg.det(U))) != 1:
+            raise InputError("basis", "must be a unimodular integer matrix")
+        Uinv = np.rint(np.linalg.inv(U)).astype(np.int64)
+        # R = n @ L = n @ Uinv @ (U @ L)
+        return PeriodicArray(
+            lattice=U @ self.lattice,
+            names=self.names,
+            centers=self.centers,
+            between=self.between,
+            offsets=self.offsets @ Uinv,
+            points=self.points,
+            normals=self.normals,
+            friction=self.friction,
+            description=self.description,
+        )
+
+    def permuted(self, grain_perm: Sequence[int], contact_perm: Sequence[int]) -> PeriodicArray:
+        """Relabel grains (new grain i is old ``grain_perm[i]``) and reorder contacts."""
+        gp = np.asarray(grain_perm)
+        cp = np.asarray(contact_perm)
+        inv = np.empty_like(gp)
+        inv[gp] = np.arange(len(gp))
+        return PeriodicArray(
+            lattice=self.lattice,
+            names=tuple(self.names[i] for i in gp),
+            centers=self.centers[gp],
+            between=inv[self.between[cp]],
+            offsets=self.offsets[cp],
+            points=self.points[cp],
+            normals=self.normals[cp],
+            friction=self.friction[cp],
+            description=self.description,
+        )
+
+    def flipped(self, contacts: Sequence[int]) -> PeriodicArray:
+        """Describe the given contacts from the other side: (g, h, n) -> (h, g, -n).
+
+        The physical array is unchanged; the unknown of a flipped contact changes sign.
+        """
+        idx = np.asarray(contacts, dtype=np.int64)
+        bet = self.between.copy()
+        off = self.offsets.copy()
+        pts = self.points.copy()
+        nrm = self.normals.copy()
+        bet[idx] = bet[idx][:, ::-1]
+        pts[idx] = pts[idx] - self.translations[idx]
+        off[idx] = -off[idx]
+        nrm[idx] = -nrm[idx]
+        return PeriodicArray(
+            self.lattice,
+            self.names,
+            self.centers,
+            bet,
+            off,
+            pts,
+            nrm,
+            self.friction,
+            self.description,
+        )
+
+    def supercell(self, S: np.ndarray) -> PeriodicArray:
+        """The same physical array on the supercell with lattice ``S @ lattice``.
+
+        ``S`` is a non-singular integer d x d matrix; the new cell holds
+        ``|det S|`` copies of every grain and contact.
+        """
+        S = np.asarray(S, dtype=np.int64)
+        d = self.dimension
+        det = int(round(abs(np.linalg.det(S))))
+        if S.shape != (d, d) or det == 0:
+            raise InputError("supercell", "must be a non-singular integer matrix")
+        new_lat = S @ self.lattice
+        Sinv = np.linalg.inv(S.astype(float))
+        # integer translations t (in old lattice coords) inside the supercell:
+        # fractional coords of t in the new basis are t @ Sinv, in [0, 1).
+        rng = [
+            range(
+                int(np.floor(min(0, S[:, i].min() * d))) - 1,
+                int(np.ceil(max(0, S[:, i].max() * d))) + 2,
+            )
+            for i in range(d)
+        ]
+        grid = np.array(np.meshgrid(*rng, indexing="ij")).reshape(d, -1).T
+        frac = grid @ Sinv
+        inside = np.all((frac > -1e-9) & (frac < 1 - 1e-9), axis=1)
+        ts = grid[inside]
+        assert len(ts) == det
+        lo = grid.min(axis=0)
+        table = np.full(tuple(grid.max(axis=0) - lo + 1), -1, dtype=np.int64)
+        table[tuple((ts - lo).T)] = np.arange(det)
+        M = self.n_grains
+        C = self.n_contacts
+        names = tuple(f"{nm}@{','.join(map(str, t))}" for t in ts for nm in self.names)
+        centers = (self.centers[None, :, :] + (ts @ self.lattice)[:, None, :]).reshape(-1, d)
+        target = ts[:, None, :] + self.offsets[None, :, :]  # old-lattice cell of h
+        cell = np.floor(target @ Sinv + 1e-9).astype(np.int64)  # supercell offset
+        rem = target - cell @ S  # h's copy inside the supercell
+        j = table[tuple((rem - lo).reshape(-1, d).T)].reshape(det, C)
+        ti = np.arange(det)[:, None]
+        bet = np.stack([ti * M + self.between[None, :, 0], j * M + self.between[None, :, 1]], -1)
+        bet = bet.reshape(-1, 2)
+        off = cell.reshape(-1, d)
+        pts = (self.points[None, :, :] + (ts @ self.lattice)[:, None, :]).reshape(-1, d)
+        nrm = np.tile(self.normals, (det, 1))
+        fr = np.tile(self.friction, det)
+        return PeriodicArray(
+            new_lat,
+            names,
+            centers,
+            bet,
+            off,
+            pts,
+            nrm,
+            fr,
+            self.description,
+        )
+
+
+def _cross_norm(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    if a.shape[1] == 2:
+        return np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    return np.linalg.norm(np.cross(a, b), axis=1)
+
+
+class ArrayBuilder:
+    """Mutable builder for :class:`PeriodicArray` (add grains and contacts, then ``build``).
+
+    Examples
+    --------
+    >>> b = ArrayBuilder([[1.0, 0.0], [0.0, 1.0]])
+    >>> b.add_grain("A", [0.0, 0.0])
+    >>> b.add_contact("A", "A", [1, 0], point=[0.5, 0.0], normal=[1.0, 0.0])
+    >>> b.add_contact("A", "A", [0, 1], point=[0.0, 0.5], normal=[0.0, 1.0])
+    >>> arr = b.build()
+    >>> arr.n_unknowns, arr.n_equations
+    (2, 2)
+    """
+
+    def __init__(self, lattice: Sequence[Sequence[float]], description: str = "") -> None:
+        self.lattice = np.asarray(lattice, dtype=float)
+        self.description = description
+        self._names: list[str] = []
+        self._centers: list[Sequence[float]] = []
+        self._contacts: list[
+            tuple[str, str, Sequence[int], Sequence[float], Sequence[float], bool]
+        ] = []
+
+    def add_grain(self, name: str, center: Sequence[float]) -> None:
+        """Add a grain with its centre in cell 0."""
+        self._names.append(name)
+        self._centers.append(center)
+
+    def add_contact(
+        self,
+        g: str,
+        h: str,
+        offset: Sequence[int],
+        point: Sequence[float],
+        normal: Sequence[float],
+        friction: bool = False,
+    ) -> None:
+        """Add a contact between grain ``g`` (cell 0) and ``h`` (cell ``offset``)."""
+        self._contacts.append((g, h, offset, point, normal, friction))
+
+    def build(self) -> PeriodicArray:
+        """Validate and freeze."""
+        index = {n: i for i, n in enumerate(self._names)}
+        bet = []
+        for c, (g, h, *_rest) in enumerate(self._contacts):
+            for side, nm in ((0, g), (1, h)):
+                if nm not in index:
+                    raise InputError(f"contacts[{c}].between[{side}]", f"unknown grain {nm!r}")
+            bet.append((index[g], index[h]))
+        d = self.lattice.shape[0] if self.lattice.ndim == 2 else 0
+        C = len(self._contacts)
+        return PeriodicArray(
+            lattice=self.lattice,
+            names=tuple(self._names),
+            centers=np.asarray(self._centers, dtype=float).reshape(len(self._names), -1),
+            between=np.asarray(bet, dtype=np.int64).reshape(C, 2),
+            offsets=np.asarray([c[2] for c in self._contacts]).reshape(C, d),
+            points=np.asarray([c[3] for c in self._contacts], dtype=float).reshape(C, -1),
+            normals=np.asarray([c[4] for c in self._contacts], dtype=float).reshape(C, -1),
+            friction=np.asarray([bool(c[5]) for c in self._contacts], dtype=bool).reshape(C),
+            description=self.description,
+        )

@@ -1,0 +1,528 @@
+"""Reading and writing periodic arrays (JSON contract of ``shared/spec/array-format.md``).
+
+Reading is strict. A document is first checked against a typed schema (pydantic, strict
+mode: no coercion of strings to numbers, booleans are not numbers, integers are not
+booleans, ``1.0`` is not an integer, NaN and infinities are rejected), then for
+consistency (dimension, lattice, grain names, contacts). Every problem raises
+:class:`~granstress.errors.InputError` whose message is one line naming the field by
+its index path::
+
+    contacts[2].normal: must not be the zero vector
+    contacts[0].offset[1]: must be an integer, got 1.5
+    lattice: lattice vectors are linearly dependent
+    contacts[1].between[0]: unknown grain 'Q'
+    grains[1].name: duplicate grain name 'A'
+    file: not valid JSON (line 3, column 5: Expecting ',' delimiter)
+
+Only the first problem found is reported.
+
+Unknown fields
+--------------
+Unknown *top-level* fields are allowed and ignored: the contract says fields may be
+added, and files may carry metadata (units, provenance). Unknown fields *inside a
+grain or a contact* are rejected (``contacts[0].frition: unknown field``), because a
+misspelt optional field such as ``friction`` would otherwise silently change the
+physics of the array.
+
+Formats
+-------
+JSON (the contract) and TOML with the same schema (``[[grains]]`` and
+``[[contacts]]`` arrays of tables), read with :mod:`tomllib`. Text must be UTF-8; a
+leading byte-order mark is tolerated. Duplicate keys in a JSON object are rejected.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import sys
+import tomllib
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from granstress.core.errors import InputError
+from granstress.model.array import GEOMETRY_RTOL, PeriodicArray
+
+__all__ = [
+    "FORMATS",
+    "array_from_dict",
+    "array_to_dict",
+    "dumps_array",
+    "load_array",
+    "loads_array",
+]
+
+#: Formats understood by :func:`loads_array`.
+FORMATS = ("json", "toml")
+
+#: Largest accepted magnitude of a cell offset.
+MAX_OFFSET = 10**9
+
+#: Normals shorter than this are taken as the zero vector (same rule as the model).
+ZERO_NORMAL = 1e-12
+
+_T = TypeVar("_T")
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_MAX_SHOWN = 40
+
+
+# ---------------------------------------------------------------------- writing
+def array_to_dict(array: PeriodicArray) -> dict:
+    """The JSON-ready dict of an array, in the contract's field order.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        The array.
+
+    Returns
+    -------
+    dict
+        Plain lists, ``int``, ``float``, ``bool`` and ``str`` only; reading it back
+        with :func:`array_from_dict` gives an equal array.
+    """
+    return {
+        "description": array.description,
+        "dimension": array.dimension,
+        "lattice": array.lattice.tolist(),
+        "grains": [
+            {"name": n, "center": c.tolist()}
+            for n, c in zip(array.names, array.centers, strict=True)
+        ],
+        "contacts": [
+            {
+                "between": [array.names[g], array.names[h]],
+                "offset": [int(v) for v in o],
+                "point": p.tolist(),
+                "normal": n.tolist(),
+                "friction": bool(f),
+            }
+            for (g, h), o, p, n, f in zip(
+                array.between,
+                array.offsets,
+                array.points,
+                array.normals,
+                array.friction,
+                strict=True,
+            )
+        ],
+    }
+
+
+def dumps_array(array: PeriodicArray, indent: int | None = 2) -> str:
+    """JSON text of an array.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        The array.
+    indent : int or None
+        Indentation passed to :func:`json.dumps`.
+
+    Returns
+    -------
+    str
+        The JSON document.
+    """
+    return json.dumps(array_to_dict(array), indent=indent)
+
+
+# ---------------------------------------------------------------------- schema
+_ITEM = ConfigDict(strict=True, allow_inf_nan=False, extra="forbid")
+
+
+class _GrainDoc(BaseModel):
+    """Schema of one grain."""
+
+    model_config = _ITEM
+
+    name: str
+    center: list[float]
+
+
+class _ContactDoc(BaseModel):
+    """Schema of one contact."""
+
+    model_config = _ITEM
+
+    between: list[str]
+    offset: list[int]
+    point: list[float]
+    normal: list[float]
+    friction: bool = False
+
+
+class _ArrayDoc(BaseModel):
+    """Schema of a whole array document (unknown top-level fields are ignored)."""
+
+    model_config = ConfigDict(strict=True, allow_inf_nan=False, extra="ignore")
+
+    description: str = ""
+    dimension: int
+    lattice: list[list[float]]
+    grains: list[_GrainDoc]
+    contacts: list[_ContactDoc]
+
+
+_ALLOWED_FIELDS = {
+    "grains": ", ".join(_GrainDoc.model_fields),
+    "contacts": ", ".join(_ContactDoc.model_fields),
+}
+
+
+# ---------------------------------------------------------------------- messages
+def _oneline(text: object) -> str:
+    """Collapse all whitespace runs (newlines included) into single spaces."""
+    return " ".join(str(text).split())
+
+
+def _fail(field: str, message: str) -> InputError:
+    """An :class:`InputError` with a guaranteed one-line text."""
+    return InputError(_oneline(field) or "file", _oneline(message))
+
+
+def _quote(name: str) -> str:
+    """Short, escaped, quoted form of a user-supplied string."""
+    if len(name) > _MAX_SHOWN:
+        name = name[: _MAX_SHOWN - 3] + "..."
+    return repr(name)
+
+
+def _describe(value: Any) -> str:
+    """How a JSON value reads in a message (``1.5``, ``"1"``, ``true``, ``a list``)."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        text = str(value)
+        return text if len(text) <= _MAX_SHOWN else text[:20] + "... (a huge integer)"
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "NaN"
+        if math.isinf(value):
+            return "Infinity" if value > 0 else "-Infinity"
+        return repr(value)
+    if isinstance(value, str):
+        text = value if len(value) <= _MAX_SHOWN else value[: _MAX_SHOWN - 3] + "..."
+        return json.dumps(text)
+    if isinstance(value, list | tuple):
+        return "a list"
+    if isinstance(value, Mapping):
+        return "an object"
+    return f"a {type(value).__name__}"
+
+
+def _path(loc: tuple[int | str, ...]) -> str:
+    """``('contacts', 2, 'offset', 1)`` -> ``contacts[2].offset[1]``."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif _IDENT.fullmatch(part):
+            out += f".{part}" if out else part
+        else:
+            out += f"[{json.dumps(part[:_MAX_SHOWN])}]"
+    return out or "file"
+
+
+def _schema_message(err: Mapping[str, Any]) -> str:
+    """Plain-language message of one pydantic error."""
+    kind = err.get("type", "")
+    value = err.get("input")
+    got = f", got {_describe(value)}"
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "extra_forbidden":
+        loc = err.get("loc", ())
+        allowed = _ALLOWED_FIELDS.get(str(loc[0]) if loc else "", "")
+        return f"unknown field (allowed: {allowed})" if allowed else "unknown field"
+    if kind.startswith("int_"):
+        return "must be an integer" + got
+    if kind == "finite_number":
+        return "must be a finite number (no NaN or inf)" + got
+    if kind.startswith("float_"):
+        if isinstance(value, int) and not isinstance(value, bool):
+            return "number out of range" + got
+        return "must be a number" + got
+    if kind.startswith("bool_"):
+        return "must be true or false" + got
+    if kind.startswith("string_"):
+        return "must be a string" + got
+    if kind.startswith("list_"):
+        return "must be a list" + got
+    if kind in ("model_type", "model_attributes_type", "dict_type"):
+        return "must be an object" + got
+    return str(err.get("msg", "invalid value"))
+
+
+# ---------------------------------------------------------------------- checks
+def _check_length(field: str, seq: list, d: int, what: str = "length") -> None:
+    if len(seq) != d:
+        raise _fail(field, f"must have {what} {d} (dimension {d}), got {len(seq)}")
+
+
+def _build(doc: _ArrayDoc) -> PeriodicArray:
+    """Consistency checks with exact field paths, then the model."""
+    d = doc.dimension
+    if d not in (2, 3):
+        raise _fail("dimension", f"must be 2 or 3, got {_describe(d)}")
+
+    # lattice
+    if len(doc.lattice) != d:
+        raise _fail(
+            "lattice", f"must have {d} lattice vectors (dimension {d}), got {len(doc.lattice)}"
+        )
+    for i, row in enumerate(doc.lattice):
+        _check_length(f"lattice[{i}]", row, d)
+    lattice = np.array(doc.lattice, dtype=float)
+    sv = np.linalg.svd(lattice, compute_uv=False)
+    if not np.all(np.isfinite(sv)):
+        raise _fail("lattice", "entries are too large")
+    if sv[0] == 0 or sv[-1] <= 1e-12 * sv[0]:
+        raise _fail("lattice", "lattice vectors are linearly dependent (singular lattice)")
+    scale = float(np.prod(sv)) ** (1.0 / d)
+
+    # grains
+    if not doc.grains:
+        raise _fail("grains", "at least one grain is required")
+    index: dict[str, int] = {}
+    for i, grain in enumerate(doc.grains):
+        if grain.name == "":
+            raise _fail(f"grains[{i}].name", "must be a non-empty string")
+        if grain.name in index:
+            raise _fail(
+                f"grains[{i}].name",
+                f"duplicate grain name {_quote(grain.name)} (also grains[{index[grain.name]}])",
+            )
+        index[grain.name] = i
+        _check_length(f"grains[{i}].center", grain.center, d)
+
+    # contacts
+    if not doc.contacts:
+        raise _fail("contacts", "at least one contact is required")
+    C = len(doc.contacts)
+    between = np.empty((C, 2), dtype=np.int64)
+    normals = np.empty((C, d))
+    seen: dict[tuple, list[tuple[int, np.ndarray]]] = {}
+    for c, con in enumerate(doc.contacts):
+        at = f"contacts[{c}]"
+        if len(con.between) != 2:
+            raise _fail(
+                f"{at}.between", f"must name exactly 2 grains [g, h], got {len(con.between)}"
+            )
+        for side, name in enumerate(con.between):
+            if name not in index:
+                raise _fail(f"{at}.between[{side}]", f"unknown grain {_quote(name)}")
+            between[c, side] = index[name]
+        _check_length(f"{at}.offset", con.offset, d)
+        for j, v in enumerate(con.offset):
+            if abs(v) > MAX_OFFSET:
+                raise _fail(f"{at}.offset[{j}]", f"out of range (|n| <= {MAX_OFFSET}), got {v}")
+        _check_length(f"{at}.point", con.point, d)
+        _check_length(f"{at}.normal", con.normal, d)
+        nrm = np.array(con.normal, dtype=float)
+        norm = float(np.linalg.norm(nrm))
+        if not math.isfinite(norm):
+            raise _fail(f"{at}.normal", "entries are too large")
+        if norm <= ZERO_NORMAL:
+            raise _fail(f"{at}.normal", "must not be the zero vector")
+        normals[c] = nrm / norm
+        g, h = int(between[c, 0]), int(between[c, 1])
+        off = tuple(con.offset)
+        if g == h and not any(off):
+            raise _fail(
+                f"{at}.offset",
+                f"grain {_quote(con.between[0])} cannot touch itself in its own cell (offset 0)",
+            )
+        # the same contact listed twice (possibly from the other side)
+        point = np.array(con.point, dtype=float)
+        neg = tuple(-v for v in off)
+        if (h, g, neg) < (g, h, off):
+            key = (h, g, neg)
+            point = point - np.array(off, dtype=float) @ lattice
+        else:
+            key = (g, h, off)
+        for other, p in seen.get(key, []):
+            if np.linalg.norm(point - p) <= GEOMETRY_RTOL * scale:
+                raise _fail(
+                    at,
+                    f"same contact as contacts[{other}] (same grains, offset and point; "
+                    "each contact is listed once)",
+                )
+        seen.setdefault(key, []).append((c, point))
+
+    try:
+        return PeriodicArray(
+            lattice=lattice,
+            names=tuple(g.name for g in doc.grains),
+            centers=np.array([g.center for g in doc.grains], dtype=float).reshape(-1, d),
+            between=between,
+            offsets=np.array([con.offset for con in doc.contacts], dtype=np.int64),
+            points=np.array([con.point for con in doc.contacts], dtype=float),
+            normals=normals,
+            friction=np.array([con.friction for con in doc.contacts], dtype=bool),
+            description=doc.description,
+        )
+    except InputError as exc:  # the model's own (coarser) checks
+        raise _fail(exc.field, exc.message) from exc
+
+
+# ---------------------------------------------------------------------- reading
+def _guard(fn: Callable[[], _T]) -> _T:
+    """Run a reading step; anything but an InputError becomes ``InputError("file", ...)``."""
+    try:
+        return fn()
+    except InputError:
+        raise
+    except RecursionError as exc:
+        raise _fail("file", "nested too deeply") from exc
+    except Exception as exc:
+        raise _fail("file", f"could not be read ({type(exc).__name__}: {exc})") from exc
+
+
+def _from_dict(data: object) -> PeriodicArray:
+    if not isinstance(data, Mapping):
+        raise _fail("file", f"the top level must be an object, got {_describe(data)}")
+    try:
+        doc = _ArrayDoc.model_validate(dict(data))
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        first = errors[0] if errors else {"loc": (), "msg": str(exc)}
+        raise _fail(_path(tuple(first.get("loc", ()))), _schema_message(first)) from None
+    return _build(doc)
+
+
+def array_from_dict(data: Mapping[str, Any]) -> PeriodicArray:
+    """Validate a parsed document and build the array.
+
+    Parameters
+    ----------
+    data : mapping
+        A document as produced by :func:`json.loads` (or :func:`array_to_dict`):
+        plain ``list``, ``int``, ``float``, ``bool`` and ``str`` values. Tuples and
+        numpy arrays are not accepted (strict schema).
+
+    Returns
+    -------
+    PeriodicArray
+        The validated array.
+
+    Raises
+    ------
+    InputError
+        On the first problem found, with the field's index path.
+    """
+    return _guard(lambda: _from_dict(data))
+
+
+class _DuplicateKeyError(Exception):
+    def __init__(self, key: str) -> None:
+        super().__init__(key)
+        self.key = key
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKeyError(key)
+        out[key] = value
+    return out
+
+
+def _parse(text: str | bytes, fmt: str) -> object:
+    if isinstance(text, bytes | bytearray):
+        try:
+            text = bytes(text).decode("utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise _fail("file", f"not valid UTF-8 text (byte {exc.start})") from None
+    elif text.startswith("\ufeff"):
+        text = text[1:]
+    if fmt == "json":
+        try:
+            return json.loads(text, object_pairs_hook=_no_duplicates)
+        except json.JSONDecodeError as exc:
+            raise _fail(
+                "file", f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
+            ) from None
+        except _DuplicateKeyError as exc:
+            raise _fail("file", f"duplicate key {_quote(exc.key)} in a JSON object") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise _fail("file", f"not valid TOML ({exc})") from None
+
+
+def loads_array(text: str | bytes, fmt: str = "json") -> PeriodicArray:
+    """Parse and validate an array document.
+
+    Parameters
+    ----------
+    text : str or bytes
+        The document (bytes are decoded as UTF-8).
+    fmt : {"json", "toml"}
+        Its format.
+
+    Returns
+    -------
+    PeriodicArray
+        The validated array.
+
+    Raises
+    ------
+    InputError
+        On unparsable text or the first problem found in the document.
+    """
+    if fmt not in FORMATS:
+        raise _fail("format", f"must be one of {', '.join(FORMATS)}, got {_describe(fmt)}")
+    return _guard(lambda: _from_dict(_parse(text, fmt)))
+
+
+def _format_of(path: Path) -> str:
+    return "toml" if path.suffix.lower() == ".toml" else "json"
+
+
+def load_array(path: str | os.PathLike[str], fmt: str | None = None) -> PeriodicArray:
+    """Read an array file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file; ``"-"`` reads standard input.
+    fmt : {"json", "toml"}, optional
+        Format; by default TOML for a ``.toml`` suffix and JSON otherwise (JSON for
+        standard input).
+
+    Returns
+    -------
+    PeriodicArray
+        The validated array.
+
+    Raises
+    ------
+    InputError
+        ``file: cannot read ...`` when the file cannot be read, otherwise as
+        :func:`loads_array`.
+    """
+    shown = os.fspath(path)
+
+    def read() -> tuple[bytes | str, str]:
+        if shown == "-":
+            stream = getattr(sys.stdin, "buffer", sys.stdin)
+            return stream.read(), fmt or "json"
+        p = Path(path)
+        try:
+            return p.read_bytes(), fmt or _format_of(p)
+        except OSError as exc:
+            reason = exc.strerror or type(exc).__name__
+            raise _fail("file", f"cannot read {shown!r}: {reason}") from None
+
+    raw, kind = _guard(read)
+    return loads_array(raw, kind)

@@ -1,0 +1,362 @@
+"""Analysis of a periodic array at k = 0 and at first order in k.
+
+:class:`PeriodicAnalysis` follows a configure / ``compute()`` / read-properties
+pattern::
+
+    an = PeriodicAnalysis(array).compute()
+    an.class_, an.allowed_stresses, an.constitutive_equations, an.rays
+
+What it computes (``docs/theory.md`` has the derivations):
+
+* counts (unknowns, equations, coordination, z_m);
+* the k = 0 self-stresses (right null space of E(0)) and zero modes (left null
+  space; the d rigid translations among them);
+* the Love-Weber stresses of the self-stresses, the supported stress subspace and
+  its Frobenius-orthogonal complement N_j (the linear constitutive equations);
+* the class;
+* the first-order reduction ``W^T G_b Phi`` of ``E(k) = E(0) - i k.G + O(k^2)`` on
+  the k = 0 null spaces: its translation rows are macroscopic force balance, its
+  extra rows (zero modes beyond translations) give the differential law
+  ``sum_b T_jb : d_b sigma = 0``;
+* the characteristics of force balance plus the law.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+
+from granstress.core.errors import AnalysisError
+from granstress.core.linalg import (
+    RANK_RTOL,
+    SPARSE_ANALYSIS_LIMIT,
+    RankDecision,
+    complement,
+    from_mandel,
+    orth,
+    sparse_subspaces,
+    subspaces,
+    to_mandel,
+)
+from granstress.model.array import PeriodicArray
+from granstress.periodic.characteristics import (
+    Characteristics2D,
+    characteristic_form,
+    characteristics_2d,
+)
+from granstress.periodic.equilibrium import EquilibriumOperator
+
+CLASSES = ("GL", "FPA", "DL", "mixed", "hyperstatic", "hypostatic", "degenerate")
+
+
+class PeriodicAnalysis:
+    """k = 0 and first-order analysis of a periodic array.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        The array.
+    rtol : float
+        Relative tolerance of every rank decision (default ``RANK_RTOL``).
+    solver : {"auto", "dense", "sparse"}
+        Null spaces of E(0) by a dense SVD, or by sparse shift-invert Lanczos
+        (:func:`granstress.linalg.sparse_subspaces`) for large cells; ``"auto"`` takes
+        the sparse path above ``SPARSE_ANALYSIS_LIMIT`` unknowns when unknowns and
+        equations differ by at most 64.
+    """
+
+    def __init__(self, array: PeriodicArray, rtol: float = RANK_RTOL, solver: str = "auto") -> None:
+        if solver not in ("auto", "dense", "sparse"):
+            raise AnalysisError(f"solver must be auto, dense or sparse, got {solver!r}")
+        self.array = array
+        self.rtol = rtol
+        self.solver = solver
+        self.operator = EquilibriumOperator(array)
+        self._done = False
+
+    def compute(self) -> PeriodicAnalysis:
+        """Run the analysis (idempotent); returns self."""
+        if self._done:
+            return self
+        a = self.array
+        d = a.dimension
+        D = d * (d + 1) // 2
+        # the sparse path targets large near-square cells; strongly hyper- or
+        # hypostatic cells have large null spaces, which a dense SVD handles better
+        sparse = self.solver == "sparse" or (
+            self.solver == "auto"
+            and a.n_unknowns > SPARSE_ANALYSIS_LIMIT
+            and abs(a.n_unknowns - a.n_equations) <= 64
+        )
+        self.sparse = sparse
+        sub = None
+        if sparse:
+            try:
+                sub = sparse_subspaces(self.operator.matrix(None, sparse=True), "E(0)", self.rtol)
+            except ValueError as exc:
+                if self.solver == "sparse":
+                    raise AnalysisError(str(exc)) from None
+                self.sparse = sparse = False  # auto: fall back to the dense SVD
+        if sub is None:
+            sub = subspaces(self.operator.matrix(None, sparse=False), "E(0)", self.rtol)
+        self._e0 = sub
+        self.self_stress_basis: np.ndarray = sub.right_null
+        self.zero_mode_basis: np.ndarray = sub.left_null
+        # rigid translations among the zero modes
+        U = np.zeros((a.n_equations, d))
+        for comp in range(d):
+            U[comp : a.n_grains * d : d, comp] = 1.0 / np.sqrt(a.n_grains)
+        self.translation_basis = U
+        W = sub.left_null
+        Wx = W - U @ (U.T @ W)
+        Wx, self._dec_extra = orth(Wx, "zero modes beyond translations", self.rtol)
+        self.extra_zero_modes: np.ndarray = Wx
+        # stresses of the self-stresses, dimensionless: sigma * V / ell
+        L = self.operator.stress_map()  # (d, d, n)
+        self._stress_scale = a.volume / a.length_scale
+        Phi = self.self_stress_basis
+        S_full = np.einsum("ijn,ns->sij", L, Phi) * self._stress_scale  # (s, d, d)
+        self.self_stress_asymmetry = (
+            float(np.max(np.abs(S_full - np.swapaxes(S_full, 1, 2)))) if len(S_full) else 0.0
+        )
+        Sm = to_mandel(S_full).T.reshape(D, -1)  # (D, s)
+        allowed, self._dec_stress = orth(Sm, "Love-Weber map on self-stresses", self.rtol)
+        self._allowed_m = allowed
+        self._constit_m = complement(allowed, D)
+        self._Sm = Sm
+        # isotropic stress supported?
+        iso = to_mandel(np.eye(d)) / np.sqrt(d)
+        self.isotropic_residual = float(np.linalg.norm(iso - allowed @ (allowed.T @ iso)))
+        self._done = True
+        return self
+
+    # ------------------------------------------------------------------ counts
+    def _need(self) -> None:
+        if not self._done:
+            raise AnalysisError("call compute() first")
+
+    @property
+    def unknowns(self) -> int:
+        """Contact-force unknowns per cell."""
+        return self.array.n_unknowns
+
+    @property
+    def equations(self) -> int:
+        """Balance equations per cell that are not identically zero."""
+        return self.array.n_equations
+
+    @property
+    def rank(self) -> int:
+        """Rank of E(0)."""
+        self._need()
+        return self._e0.decision.rank
+
+    @property
+    def self_stresses(self) -> int:
+        """Dimension of the k = 0 self-stress space: unknowns - rank."""
+        return self.unknowns - self.rank
+
+    @property
+    def zero_modes(self) -> int:
+        """Dimension of the k = 0 zero modes (translations included): equations - rank."""
+        return self.equations - self.rank
+
+    @property
+    def stress_dimension(self) -> int:
+        """Dimension of the supported macroscopic stress subspace."""
+        self._need()
+        return self._dec_stress.rank
+
+    @property
+    def local_self_stresses(self) -> int:
+        """Self-stresses with zero macroscopic stress (kernel of the Love-Weber map)."""
+        return self.self_stresses - self.stress_dimension
+
+    @property
+    def isotropic_supported(self) -> bool:
+        """Whether the isotropic stress lies in the supported subspace."""
+        self._need()
+        return bool(self.isotropic_residual < self.rtol)
+
+    @property
+    def allowed_stresses(self) -> np.ndarray:
+        """Frobenius-orthonormal basis of supported stresses, (stress_dimension, d, d)."""
+        self._need()
+        return from_mandel(self._allowed_m.T, self.array.dimension)
+
+    @property
+    def constitutive_equations(self) -> np.ndarray:
+        """Frobenius-orthonormal N_j with N_j : sigma = 0 on supported sigma, (n, d, d)."""
+        self._need()
+        return from_mandel(self._constit_m.T, self.array.dimension)
+
+    @property
+    def rank_decisions(self) -> list[RankDecision]:
+        """Every rank decision taken, with its singular-value gap."""
+        self._need()
+        out = [self._e0.decision, self._dec_extra, self._dec_stress]
+        if self.extra_zero_modes.shape[1]:
+            _ = self._differential_mandel
+            out.append(self._dec_T)
+        return out
+
+    @property
+    def class_(self) -> str:
+        """GL, FPA, DL, mixed, hyperstatic, hypostatic (or degenerate, see docs)."""
+        self._need()
+        d = self.array.dimension
+        D = d * (d + 1) // 2
+        if self.unknowns > self.equations:
+            return "hyperstatic"
+        if self.unknowns < self.equations:
+            return "hypostatic"
+        s = self.stress_dimension
+        if s == D:
+            return "DL"
+        if s == d:
+            return "FPA" if self.isotropic_supported else "GL"
+        if s > d:
+            return "mixed"
+        return "degenerate"
+
+    # ------------------------------------------------------------ first order
+    @cached_property
+    def first_order(self) -> np.ndarray:
+        """Reduced first-order operator, shape (d, zero_modes, self_stresses).
+
+        ``R[b] = W^T G_b Phi`` with ``W = [translations | extra zero modes]`` and
+        ``E(k) = E(0) - i sum_b k_b G_b + O(k^2)``. The solvability condition of the
+        O(k) problem on a k = 0 self-stress ``Phi c`` is ``sum_b k_b R[b] c = 0``.
+        """
+        self._need()
+        G = self.operator.first_order_real(sparse=self.sparse)
+        W = np.hstack([self.translation_basis, self.extra_zero_modes])
+        return np.array([W.T @ Gb @ self.self_stress_basis for Gb in G])
+
+    @cached_property
+    def differential_equations(self) -> np.ndarray:
+        """T_j (differential constitutive law), shape (n_T, d, d, d).
+
+        ``T[j, b]`` is a symmetric d x d matrix; the law reads
+        ``sum_b d/dx_b (T[j, b] : sigma) = 0``. Orthonormal in the flattened
+        Frobenius sense; empty for arrays without zero modes beyond translations.
+        """
+        Tm = self._differential_mandel
+        d = self.array.dimension
+        return from_mandel(Tm, d) if len(Tm) else np.zeros((0, d, d, d))
+
+    @cached_property
+    def _differential_mandel(self) -> np.ndarray:
+        self._need()
+        d = self.array.dimension
+        D = d * (d + 1) // 2
+        nx = self.extra_zero_modes.shape[1]
+        if nx == 0:
+            return np.zeros((0, d, D))
+        R = self.first_order[:, d:, :]  # (d, nx, s)
+        # sigma (Mandel, dimensionless) = Sm c  ->  c = pinv(Sm) sigma (on supported sigma)
+        P = np.linalg.pinv(self._Sm)  # (s, D)
+        T = np.einsum("bjs,sp->jbp", R, P) * self.array.length_scale  # (nx, d, D)
+        # restrict to supported stresses (the N rows take care of the rest)
+        Pa = self._allowed_m @ self._allowed_m.T
+        T = np.einsum("jbp,pq->jbq", T, Pa)
+        flat = T.reshape(nx, -1)
+        Q, dec = orth(flat.T, "differential law", self.rtol)
+        self._dec_T = dec
+        return Q.T.reshape(-1, d, D)
+
+    @property
+    def force_balance_check(self) -> float:
+        """Max deviation between translation rows of the reduction and sigma.k.
+
+        The translation rows must reproduce macroscopic force balance: for every
+        self-stress, ``u_a^T G_b Phi = -V sigma_ab / sqrt(M)``. Returns the largest
+        relative mismatch (a round-off-sized number when the engine is consistent).
+        """
+        a = self.array
+        d = a.dimension
+        R = self.first_order[:, :d, :]  # (b, a, s)
+        L = self.operator.stress_map()
+        sig = np.einsum("ijn,ns->sij", L, self.self_stress_basis)  # (s, d, d)
+        pred = -a.volume * np.einsum("sab->bas", sig) / np.sqrt(a.n_grains)
+        den = max(float(np.max(np.abs(pred))) if pred.size else 0.0, 1e-300)
+        return float(np.max(np.abs(R - pred))) / den if pred.size else 0.0
+
+    # ------------------------------------------------------------ characteristics
+    @cached_property
+    def characteristics(self) -> Characteristics2D | None:
+        """2D characteristic directions (None in 3D or when the law is not square)."""
+        if self.array.dimension != 2 or self.class_ in ("hyperstatic", "hypostatic"):
+            return None
+        return characteristics_2d(self._constit_m.T, self._differential_mandel)
+
+    @property
+    def rays(self) -> np.ndarray:
+        """2D ray directions t (unit, up to sign), shape (r, 2); empty if none."""
+        ch = self.characteristics
+        return ch.rays if ch is not None else np.zeros((0, self.array.dimension))
+
+    @cached_property
+    def characteristic_form(self) -> dict | None:
+        """det Q(k) as a homogeneous polynomial (the 3D characteristic cone)."""
+        if self.class_ in ("hyperstatic", "hypostatic"):
+            return None
+        return characteristic_form(
+            self._constit_m.T, self._differential_mandel, self.array.dimension
+        )
+
+    # ------------------------------------------------------------------ output
+    def to_dict(self) -> dict:
+        """The contract fields of ``analyze --json`` and more (JSON-ready)."""
+        self._need()
+        a = self.array
+        out = {
+            "dimension": a.dimension,
+            "grains": a.n_grains,
+            "contacts": a.n_contacts,
+            "coordination": a.coordination,
+            "minimal_coordination": a.minimal_coordination,
+            "unknowns": self.unknowns,
+            "equations": self.equations,
+            "self_stresses": self.self_stresses,
+            "zero_modes": self.zero_modes,
+            "stress_dimension": self.stress_dimension,
+            "class": self.class_,
+            "allowed_stresses": self.allowed_stresses.tolist(),
+            "constitutive_equations": self.constitutive_equations.tolist(),
+            "characteristic_directions": self.rays.tolist() if a.dimension == 2 else [],
+            # extensions
+            "spheres": int(np.count_nonzero(a.is_sphere)),
+            "rank": self.rank,
+            "local_self_stresses": self.local_self_stresses,
+            "isotropic_supported": bool(self.isotropic_supported),
+            "isotropic_residual": self.isotropic_residual,
+            "differential_equations": self.differential_equations.tolist(),
+            "rank_decisions": [r.to_dict() for r in self.rank_decisions],
+        }
+        ch = self.characteristics
+        if ch is not None:
+            out["ray_angles_deg"] = ch.angles_deg.tolist()
+            out["hyperbolic"] = ch.hyperbolic
+            out["complex_characteristics"] = ch.complex_roots
+        form = self.characteristic_form
+        if form is not None:
+            out["characteristic_form"] = form
+        return out
+
+
+def analyze(
+    array: PeriodicArray, rtol: float = RANK_RTOL, solver: str = "auto"
+) -> PeriodicAnalysis:
+    """``PeriodicAnalysis(array, rtol, solver).compute()``, computed once per array.
+
+    Arrays are immutable, so the analysis of the same array object with the same
+    options is kept on the array, like its other derived geometry, and reused (the
+    slab, continuum and command-line layers all ask for it).
+    """
+    per_array = array.__dict__.setdefault("_analyses", {})
+    key = (float(rtol), solver)
+    if key not in per_array:
+        per_array[key] = PeriodicAnalysis(array, rtol, solver).compute()
+    return per_array[key]
