@@ -188,6 +188,51 @@ def test_unknown_top_level_field_allowed_but_not_inside_items() -> None:
     assert exc.value.message.startswith("unknown field")
 
 
+def test_optional_fields_accepted_and_do_not_change_the_array() -> None:
+    doc = square_doc()
+    plain = array_from_dict(doc)
+    doc["grains"][0]["radius"] = 0.5
+    doc["grains"][0]["source_id"] = 17
+    doc["grains"][1]["source_id"] = "p-2"
+    doc["contacts"][0]["force"] = 1.25
+    doc["contacts"][2]["force"] = [0.5, -0.25]
+    assert_same(array_from_dict(doc), plain)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "expected"),
+    [
+        ((0, "force", [1.0, 0.0]), "contacts[0].force: must be one number phi"),
+        ((2, "force", 1.0), "contacts[2].force: must be 2 numbers"),
+        ((2, "force", [1.0]), "contacts[2].force: must have length 2"),
+        ((0, "force", "x"), "contacts[0].force: must be a number (frictionless contact) or d"),
+    ],
+)
+def test_bad_measured_force(mutate: tuple, expected: str) -> None:
+    doc = square_doc()
+    c, key, value = mutate
+    doc["contacts"][c][key] = value
+    with pytest.raises(InputError) as exc:
+        array_from_dict(doc)
+    assert str(exc.value).startswith(expected)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "expected"),
+    [
+        ("radius", 0.0, "grains[0].radius: must be positive"),
+        ("radius", True, "grains[0].radius: must be a number"),
+        ("source_id", 1.5, "grains[0].source_id: must be a string or an integer"),
+    ],
+)
+def test_bad_grain_information(key: str, value: object, expected: str) -> None:
+    doc = square_doc()
+    doc["grains"][0][key] = value
+    with pytest.raises(InputError) as exc:
+        array_from_dict(doc)
+    assert str(exc.value).startswith(expected)
+
+
 # ---------------------------------------------------------------------- malformed input
 def _set(path: tuple, value: object):
     def mutate(doc: dict) -> dict:

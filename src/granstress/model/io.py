@@ -1,4 +1,4 @@
-"""Reading and writing periodic arrays (JSON contract of ``shared/spec/array-format.md``).
+"""Reading and writing periodic arrays (the file format of ``docs/format.md``).
 
 Reading is strict. A document is first checked against a typed schema (pydantic, strict
 mode: no coercion of strings to numbers, booleans are not numbers, integers are not
@@ -144,6 +144,8 @@ class _GrainDoc(BaseModel):
 
     name: str
     center: list[float]
+    radius: float | None = None
+    source_id: str | int | None = None
 
 
 class _ContactDoc(BaseModel):
@@ -156,6 +158,7 @@ class _ContactDoc(BaseModel):
     point: list[float]
     normal: list[float]
     friction: bool = False
+    force: float | list[float] | None = None
 
 
 class _ArrayDoc(BaseModel):
@@ -268,13 +271,9 @@ def _check_length(field: str, seq: list, d: int, what: str = "length") -> None:
         raise _fail(field, f"must have {what} {d} (dimension {d}), got {len(seq)}")
 
 
-def _build(doc: _ArrayDoc) -> PeriodicArray:
-    """Consistency checks with exact field paths, then the model."""
+def _check_lattice(doc: _ArrayDoc) -> tuple[np.ndarray, float]:
+    """The lattice as a ``(d, d)`` array and its length scale ``|det|^(1/d)``."""
     d = doc.dimension
-    if d not in (2, 3):
-        raise _fail("dimension", f"must be 2 or 3, got {_describe(d)}")
-
-    # lattice
     if len(doc.lattice) != d:
         raise _fail(
             "lattice", f"must have {d} lattice vectors (dimension {d}), got {len(doc.lattice)}"
@@ -287,9 +286,12 @@ def _build(doc: _ArrayDoc) -> PeriodicArray:
         raise _fail("lattice", "entries are too large")
     if sv[0] == 0 or sv[-1] <= 1e-12 * sv[0]:
         raise _fail("lattice", "lattice vectors are linearly dependent (singular lattice)")
-    scale = float(np.prod(sv)) ** (1.0 / d)
+    return lattice, float(np.prod(sv)) ** (1.0 / d)
 
-    # grains
+
+def _check_grains(doc: _ArrayDoc) -> dict[str, int]:
+    """Grain name -> index, after checking names, centres and the optional fields."""
+    d = doc.dimension
     if not doc.grains:
         raise _fail("grains", "at least one grain is required")
     index: dict[str, int] = {}
@@ -303,45 +305,75 @@ def _build(doc: _ArrayDoc) -> PeriodicArray:
             )
         index[grain.name] = i
         _check_length(f"grains[{i}].center", grain.center, d)
+        if grain.radius is not None and not grain.radius > 0:
+            raise _fail(f"grains[{i}].radius", f"must be positive, got {_describe(grain.radius)}")
+    return index
 
-    # contacts
-    if not doc.contacts:
-        raise _fail("contacts", "at least one contact is required")
-    C = len(doc.contacts)
-    between = np.empty((C, 2), dtype=np.int64)
-    normals = np.empty((C, d))
+
+def _unit_normal(at: str, normal: list[float]) -> np.ndarray:
+    """The normal of one contact, normalised; zero and overflowing normals are errors."""
+    nrm = np.array(normal, dtype=float)
+    norm = float(np.linalg.norm(nrm))
+    if not math.isfinite(norm):
+        raise _fail(f"{at}.normal", "entries are too large")
+    if norm <= ZERO_NORMAL:
+        raise _fail(f"{at}.normal", "must not be the zero vector")
+    return nrm / norm
+
+
+def _check_force(at: str, con: _ContactDoc, d: int) -> None:
+    """The optional measured force: a number (frictionless) or a d-vector (friction)."""
+    if con.force is None:
+        return
+    if con.friction:
+        if not isinstance(con.force, list):
+            raise _fail(f"{at}.force", f"must be {d} numbers (a frictional contact)")
+        _check_length(f"{at}.force", con.force, d)
+    elif isinstance(con.force, list):
+        raise _fail(f"{at}.force", "must be one number phi (a frictionless contact)")
+
+
+def _check_contact(
+    at: str, con: _ContactDoc, index: Mapping[str, int], d: int
+) -> tuple[int, int, np.ndarray]:
+    """Grain indices ``(g, h)`` and unit normal ``(d,)`` of one contact, after its checks."""
+    if len(con.between) != 2:
+        raise _fail(f"{at}.between", f"must name exactly 2 grains [g, h], got {len(con.between)}")
+    gh = []
+    for side, name in enumerate(con.between):
+        if name not in index:
+            raise _fail(f"{at}.between[{side}]", f"unknown grain {_quote(name)}")
+        gh.append(index[name])
+    _check_length(f"{at}.offset", con.offset, d)
+    for j, v in enumerate(con.offset):
+        if abs(v) > MAX_OFFSET:
+            raise _fail(f"{at}.offset[{j}]", f"out of range (|n| <= {MAX_OFFSET}), got {v}")
+    _check_length(f"{at}.point", con.point, d)
+    _check_length(f"{at}.normal", con.normal, d)
+    normal = _unit_normal(at, con.normal)
+    g, h = gh
+    if g == h and not any(con.offset):
+        raise _fail(
+            f"{at}.offset",
+            f"grain {_quote(con.between[0])} cannot touch itself in its own cell (offset 0)",
+        )
+    _check_force(at, con, d)
+    return g, h, normal
+
+
+def _check_listed_once(
+    contacts: list[_ContactDoc], between: np.ndarray, lattice: np.ndarray, scale: float
+) -> None:
+    """No contact is listed twice, including from the other side.
+
+    ``(g, h, n, p)`` and ``(h, g, -n, p - n @ lattice)`` are the same contact; two
+    entries with the same grains and offset and points closer than
+    ``GEOMETRY_RTOL * scale`` are a repetition.
+    """
     seen: dict[tuple, list[tuple[int, np.ndarray]]] = {}
-    for c, con in enumerate(doc.contacts):
-        at = f"contacts[{c}]"
-        if len(con.between) != 2:
-            raise _fail(
-                f"{at}.between", f"must name exactly 2 grains [g, h], got {len(con.between)}"
-            )
-        for side, name in enumerate(con.between):
-            if name not in index:
-                raise _fail(f"{at}.between[{side}]", f"unknown grain {_quote(name)}")
-            between[c, side] = index[name]
-        _check_length(f"{at}.offset", con.offset, d)
-        for j, v in enumerate(con.offset):
-            if abs(v) > MAX_OFFSET:
-                raise _fail(f"{at}.offset[{j}]", f"out of range (|n| <= {MAX_OFFSET}), got {v}")
-        _check_length(f"{at}.point", con.point, d)
-        _check_length(f"{at}.normal", con.normal, d)
-        nrm = np.array(con.normal, dtype=float)
-        norm = float(np.linalg.norm(nrm))
-        if not math.isfinite(norm):
-            raise _fail(f"{at}.normal", "entries are too large")
-        if norm <= ZERO_NORMAL:
-            raise _fail(f"{at}.normal", "must not be the zero vector")
-        normals[c] = nrm / norm
+    for c, con in enumerate(contacts):
         g, h = int(between[c, 0]), int(between[c, 1])
         off = tuple(con.offset)
-        if g == h and not any(off):
-            raise _fail(
-                f"{at}.offset",
-                f"grain {_quote(con.between[0])} cannot touch itself in its own cell (offset 0)",
-            )
-        # the same contact listed twice (possibly from the other side)
         point = np.array(con.point, dtype=float)
         neg = tuple(-v for v in off)
         if (h, g, neg) < (g, h, off):
@@ -352,12 +384,29 @@ def _build(doc: _ArrayDoc) -> PeriodicArray:
         for other, p in seen.get(key, []):
             if np.linalg.norm(point - p) <= GEOMETRY_RTOL * scale:
                 raise _fail(
-                    at,
+                    f"contacts[{c}]",
                     f"same contact as contacts[{other}] (same grains, offset and point; "
                     "each contact is listed once)",
                 )
         seen.setdefault(key, []).append((c, point))
 
+
+def _build(doc: _ArrayDoc) -> PeriodicArray:
+    """Consistency checks with exact field paths, then the model."""
+    d = doc.dimension
+    if d not in (2, 3):
+        raise _fail("dimension", f"must be 2 or 3, got {_describe(d)}")
+    lattice, scale = _check_lattice(doc)
+    index = _check_grains(doc)
+    if not doc.contacts:
+        raise _fail("contacts", "at least one contact is required")
+    C = len(doc.contacts)
+    between = np.empty((C, 2), dtype=np.int64)
+    normals = np.empty((C, d))
+    for c, con in enumerate(doc.contacts):
+        g, h, normals[c] = _check_contact(f"contacts[{c}]", con, index, d)
+        between[c] = (g, h)
+    _check_listed_once(doc.contacts, between, lattice, scale)
     try:
         return PeriodicArray(
             lattice=lattice,
@@ -395,8 +444,32 @@ def _from_dict(data: object) -> PeriodicArray:
     except ValidationError as exc:
         errors = exc.errors(include_url=False)
         first = errors[0] if errors else {"loc": (), "msg": str(exc)}
-        raise _fail(_path(tuple(first.get("loc", ()))), _schema_message(first)) from None
+        raise _fail(*_located_message(first)) from None
     return _build(doc)
+
+
+#: Fields that take one of several types, and what they must be.
+_UNION_FIELDS = {
+    "force": "must be a number (frictionless contact) or d numbers (frictional contact)",
+    "source_id": "must be a string or an integer",
+}
+
+
+def _located_message(err: Mapping[str, Any]) -> tuple[str, str]:
+    """Field path and message of one pydantic error.
+
+    For a field of several types pydantic adds the type tried to the location
+    (``force.float``); the tag is dropped, and an error on the field itself says
+    which types it takes.
+    """
+    loc = tuple(err.get("loc", ()))
+    for i, part in enumerate(loc[:-1]):
+        if part in _UNION_FIELDS and isinstance(loc[i + 1], str):
+            loc = loc[: i + 1] + loc[i + 2 :]
+            if len(loc) == i + 1:
+                return _path(loc), f"{_UNION_FIELDS[part]}, got {_describe(err.get('input'))}"
+            break
+    return _path(loc), _schema_message(err)
 
 
 def array_from_dict(data: Mapping[str, Any]) -> PeriodicArray:
