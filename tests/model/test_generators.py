@@ -323,3 +323,14 @@ def test_cli_lattice_errors(capsys, argv, where):
     cap = capsys.readouterr()
     assert cap.out == ""
     assert f"error: {where}:" in cap.err
+
+
+@pytest.mark.parametrize("name", sorted(G.GENERATORS))
+def test_description_says_what_was_built(name):
+    regular = G.generate(name).description
+    assert "regular (no random perturbation)" in regular
+    for random_only in ("distortion", "jitter", "seed"):
+        assert random_only not in regular
+    seeded = G.generate(name, seed=4).description
+    assert seeded.endswith("seed=4.")
+    assert "regular" not in seeded

@@ -223,6 +223,42 @@ def _rodrigues(w: np.ndarray) -> np.ndarray:
     return np.eye(3) + np.sin(t) * K + (1.0 - np.cos(t)) * (K @ K)
 
 
+def _description(
+    title: str, seed: int | None, fixed: dict[str, Any], random: dict[str, Any]
+) -> str:
+    """The description of a generated array: what was built, and nothing else.
+
+    Parameters
+    ----------
+    title : str
+        What the array is (``"Frictionless disks on a square lattice (z = 4)"``).
+    seed : int or None
+        The random seed; ``None`` for the regular array.
+    fixed : dict
+        Parameters that shape the array with or without a seed (tilt pattern, shear,
+        intracell displacement).
+    random : dict
+        Amplitudes of the random perturbations, which apply only with a seed.
+
+    Returns
+    -------
+    str
+        ``"title; k=v, ..., seed=S."`` with a seed; ``"title; regular (no random
+        perturbation), k=v, ..."`` with the fixed parameters only, without.
+    """
+
+    def show(v: Any) -> str:
+        return str(v.tolist() if isinstance(v, np.ndarray) else v)
+
+    if seed is None:
+        items = ["regular (no random perturbation)"]
+        items += [f"{k}={show(v)}" for k, v in fixed.items()]
+    else:
+        items = [f"{k}={show(v)}" for k, v in {**fixed, **random}.items()]
+        items.append(f"seed={seed}")
+    return f"{title}; {', '.join(items)}."
+
+
 def balance_normals(
     translations: np.ndarray, normals: np.ndarray, prestress: np.ndarray
 ) -> np.ndarray:
@@ -394,8 +430,11 @@ def triangular(
     points = 0.5 * R + jit
     return one_grain_array(
         L, TRIANGULAR_OFFSETS, points, normals,
-        f"Aspherical frictionless grains on a triangular lattice (z = 6); distortion="
-        f"{distortion}, normal_tilt={normal_tilt}, twist={twist}, seed={seed}.",
+        _description(
+            "Aspherical frictionless grains on a triangular lattice (z = 6)", seed,
+            {"normal_tilt": normal_tilt, "twist": twist},
+            {"distortion": distortion, "point_jitter": point_jitter},
+        ),
     )  # fmt: skip
 
 
@@ -452,8 +491,11 @@ def fcc(
     jit = np.zeros((6, 3)) if rng is None else point_jitter * rng.uniform(-1, 1, size=(6, 3))
     return one_grain_array(
         L, FCC_OFFSETS, 0.5 * R + jit, normals,
-        f"Aspherical frictionless grains on an fcc lattice (z = 12); distortion={distortion}, "
-        f"normal_tilt={normal_tilt}, seed={seed}.",
+        _description(
+            "Aspherical frictionless grains on an fcc lattice (z = 12)", seed,
+            {"normal_tilt": normal_tilt},
+            {"distortion": distortion, "point_jitter": point_jitter},
+        ),
     )  # fmt: skip
 
 
@@ -500,13 +542,16 @@ def cubic(
     if lattice is None:
         L0 = np.eye(3)
         L0[2, 0] = shear
+        title = "Frictionless spheres on a sheared simple cubic lattice (z = 6)"
+        fixed: dict[str, Any] = {"shear": shear}
     else:
         L0 = _check_matrix("lattice", lattice, 3)
+        title = "Frictionless spheres on a given lattice, contacts along its vectors (z = 6)"
+        fixed = {"lattice": L0}
     L = L0 @ _strain(_rng(seed), 3, distortion).T
     return _bond_normal_array(
         L, np.eye(3, dtype=np.int64),
-        f"Frictionless spheres on a sheared simple cubic lattice (z = 6); shear={shear}, "
-        f"distortion={distortion}, seed={seed}.",
+        _description(title, seed, fixed, {"distortion": distortion}),
     )  # fmt: skip
 
 
@@ -560,8 +605,9 @@ def _perturbed_two_grain(
         jit[1:] = contact_jitter * rng.uniform(-1.0, 1.0, size=(len(offsets) - 1, d))
     return _two_grain(
         L, b, offsets, c, jit,
-        f"{title}; c={c.tolist()}, "
-        f"distortion={distortion}, contact_jitter={contact_jitter}, seed={seed}.",
+        _description(
+            title, seed, {"c": c}, {"distortion": distortion, "contact_jitter": contact_jitter}
+        ),
     )  # fmt: skip
 
 
@@ -673,8 +719,10 @@ def disks_triangular(distortion: float = 0.15, seed: int | None = None) -> Perio
     L = TRIANGULAR_LATTICE @ _strain(_rng(seed), 2, distortion).T
     return _bond_normal_array(
         L, TRIANGULAR_OFFSETS,
-        f"Frictionless disks on a triangular lattice (z = 6); distortion={distortion}, "
-        f"seed={seed}.",
+        _description(
+            "Frictionless disks on a triangular lattice (z = 6)", seed, {},
+            {"distortion": distortion},
+        ),
     )  # fmt: skip
 
 
@@ -715,8 +763,10 @@ def square_aspherical(
     normals = np.array([_rot2(_unit(r), t) for r, t in zip(R, theta, strict=True)])
     return one_grain_array(
         L, off, 0.5 * R, normals,
-        f"Aspherical frictionless grains on a square lattice (z = 4); normal_tilt="
-        f"{normal_tilt}, distortion={distortion}, seed={seed}.",
+        _description(
+            "Aspherical frictionless grains on a square lattice (z = 4)", seed,
+            {"normal_tilt": normal_tilt}, {"distortion": distortion},
+        ),
     )  # fmt: skip
 
 
@@ -748,8 +798,10 @@ def square_disks(
     L = L0 @ _strain(_rng(seed), 2, distortion).T
     return _bond_normal_array(
         L, np.eye(2, dtype=np.int64),
-        f"Frictionless disks on a square lattice (z = 4); shear={shear}, distortion="
-        f"{distortion}, seed={seed}.",
+        _description(
+            "Frictionless disks on a square lattice (z = 4)", seed, {"shear": shear},
+            {"distortion": distortion},
+        ),
     )  # fmt: skip
 
 
