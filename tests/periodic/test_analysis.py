@@ -177,3 +177,69 @@ def test_sparse_analysis_equals_dense(rng):
         assert np.max(np.abs(asp.operator.matrix(None) @ asp.self_stress_basis)) < 1e-10
         for t in ad.rays:
             assert max(abs(t @ s) for s in asp.rays) > 1 - 1e-8
+
+
+# ---------------------------------------------------------------------- cache and progress
+def test_analyze_returns_the_cached_analysis():
+    from granstress.periodic import analysis as A
+
+    arr = load_example("honeycomb-frictional")
+    first = analyze(arr)
+    assert analyze(arr) is first
+    assert analyze(arr, rtol=1e-6) is not first
+    assert analyze(arr, rtol=1e-6) is analyze(arr, rtol=1e-6)
+    assert not hasattr(arr, "_analyses") and "_analyses" not in vars(arr)
+    # dropped by every caller: still reused while among the most recent
+    del first
+    again = analyze(arr)
+    assert again is analyze(arr)
+    assert A.cached_analyses() >= 1
+
+
+def test_cache_entry_goes_with_the_array():
+    import gc
+    import weakref
+
+    from granstress.periodic import analysis as A
+
+    arr = load_example("triangular-frictionless")
+    analyze(arr)
+    gone = weakref.ref(arr)
+    assert arr in A._CACHE
+    del arr
+    for _ in range(A.RECENT):  # push it out of the recent window
+        analyze(load_example("cubic-spheres"))
+    gc.collect()
+    assert gone() is None
+    assert all(key is not None for key in A._CACHE.keys())
+    assert len(A._CACHE) <= A.RECENT
+
+
+def test_clear_cache():
+    from granstress.periodic import analysis as A
+
+    arr = load_example("cubic-spheres")
+    an = analyze(arr)
+    A.clear_cache()
+    assert A.cached_analyses() == 0
+    assert analyze(arr) is not an
+    assert analyze(arr).class_ == an.class_
+
+
+def test_progress_reports_every_stage_in_order():
+    from granstress.periodic.analysis import STAGES, PeriodicAnalysis
+
+    seen = []
+    arr = load_example("honeycomb-frictional")
+    PeriodicAnalysis(arr, progress=lambda stage, f: seen.append((stage, f))).compute()
+    assert seen == list(STAGES)
+    fractions = [f for _, f in seen]
+    assert fractions == sorted(fractions) and fractions[0] == 0.0 and fractions[-1] == 1.0
+    # analyze reports only when it computes
+    from granstress.periodic import analysis as A
+
+    A.clear_cache()
+    seen.clear()
+    analyze(arr, progress=lambda stage, f: seen.append(stage))
+    analyze(arr, progress=lambda stage, f: seen.append(stage))
+    assert seen == [s for s, _ in STAGES]

@@ -19,10 +19,17 @@ What it computes (``docs/theory.md`` has the derivations):
   extra rows (zero modes beyond translations) give the differential law
   ``sum_b T_jb : d_b sigma = 0``;
 * the characteristics of force balance plus the law.
+
+:func:`analyze` computes the analysis of an array once and hands out the same object
+while it is in use (see its notes). Long analyses report their stages through an
+optional ``progress(stage, fraction)`` callback.
 """
 
 from __future__ import annotations
 
+import weakref
+from collections import deque
+from collections.abc import Callable
 from functools import cached_property
 
 import numpy as np
@@ -49,6 +56,14 @@ from granstress.periodic.equilibrium import EquilibriumOperator
 
 CLASSES = ("GL", "FPA", "DL", "mixed", "hyperstatic", "hypostatic", "degenerate")
 
+#: ``progress(stage, fraction)``: the stage being computed and the fraction done (0 to 1).
+Progress = Callable[[str, float], None]
+
+#: Stages reported to a progress callback, in order, with the fraction done when each
+#: starts (the null spaces of E(0) are nearly all of the work of a large cell).
+STAGES = (("E(0)", 0.0), ("null spaces", 0.05), ("stresses", 0.9), ("done", 1.0))
+_STAGE_START = dict(STAGES)
+
 
 class PeriodicAnalysis:
     """k = 0 and first-order analysis of a periodic array.
@@ -61,24 +76,40 @@ class PeriodicAnalysis:
         Relative tolerance of every rank decision (default ``RANK_RTOL``).
     solver : {"auto", "dense", "sparse"}
         Null spaces of E(0) by a dense SVD, or by sparse shift-invert Lanczos
-        (:func:`granstress.linalg.sparse_subspaces`) for large cells; ``"auto"`` takes
+        (:func:`granstress.core.linalg.sparse_subspaces`) for large cells; ``"auto"`` takes
         the sparse path above ``SPARSE_ANALYSIS_LIMIT`` unknowns when unknowns and
         equations differ by at most 64.
+    progress : callable, optional
+        ``progress(stage, fraction)``, called by :meth:`compute` when each stage of
+        :data:`STAGES` starts (``"E(0)"``, ``"null spaces"``, ``"stresses"``,
+        ``"done"``) with the fraction of the work done, between 0 and 1.
     """
 
-    def __init__(self, array: PeriodicArray, rtol: float = RANK_RTOL, solver: str = "auto") -> None:
+    def __init__(
+        self,
+        array: PeriodicArray,
+        rtol: float = RANK_RTOL,
+        solver: str = "auto",
+        progress: Progress | None = None,
+    ) -> None:
         if solver not in ("auto", "dense", "sparse"):
             raise AnalysisError(f"solver must be auto, dense or sparse, got {solver!r}")
         self.array = array
         self.rtol = rtol
         self.solver = solver
+        self.progress = progress
         self.operator = EquilibriumOperator(array)
         self._done = False
+
+    def _report(self, stage: str) -> None:
+        if self.progress is not None:
+            self.progress(stage, _STAGE_START[stage])
 
     def compute(self) -> PeriodicAnalysis:
         """Run the analysis (idempotent); returns self."""
         if self._done:
             return self
+        self._report("E(0)")
         a = self.array
         d = a.dimension
         D = d * (d + 1) // 2
@@ -92,14 +123,19 @@ class PeriodicAnalysis:
         self.sparse = sparse
         sub = None
         if sparse:
+            E0 = self.operator.matrix(None, sparse=True)
+            self._report("null spaces")
             try:
-                sub = sparse_subspaces(self.operator.matrix(None, sparse=True), "E(0)", self.rtol)
+                sub = sparse_subspaces(E0, "E(0)", self.rtol)
             except ValueError as exc:
                 if self.solver == "sparse":
                     raise AnalysisError(str(exc)) from None
                 self.sparse = sparse = False  # auto: fall back to the dense SVD
         if sub is None:
-            sub = subspaces(self.operator.matrix(None, sparse=False), "E(0)", self.rtol)
+            E0 = self.operator.matrix(None, sparse=False)
+            self._report("null spaces")
+            sub = subspaces(E0, "E(0)", self.rtol)
+        self._report("stresses")
         self._e0 = sub
         self.self_stress_basis: np.ndarray = sub.right_null
         self.zero_mode_basis: np.ndarray = sub.left_null
@@ -129,6 +165,7 @@ class PeriodicAnalysis:
         iso = to_mandel(np.eye(d)) / np.sqrt(d)
         self.isotropic_residual = float(np.linalg.norm(iso - allowed @ (allowed.T @ iso)))
         self._done = True
+        self._report("done")
         return self
 
     # ------------------------------------------------------------------ counts
@@ -346,17 +383,74 @@ class PeriodicAnalysis:
         return out
 
 
-def analyze(
-    array: PeriodicArray, rtol: float = RANK_RTOL, solver: str = "auto"
-) -> PeriodicAnalysis:
-    """``PeriodicAnalysis(array, rtol, solver).compute()``, computed once per array.
+# ---------------------------------------------------------------------- cache
+#: How many of the most recently computed analyses the cache keeps alive.
+RECENT = 8
 
-    Arrays are immutable, so the analysis of the same array object with the same
-    options is kept on the array, like its other derived geometry, and reused (the
-    slab, continuum and command-line layers all ask for it).
+#: array -> {(rtol, solver): weak reference to its analysis}. Keys are weak (arrays
+#: are hashed by identity), so an entry goes when its array is garbage-collected;
+#: values are weak, so the cache never keeps an array alive through its analysis.
+_CACHE: weakref.WeakKeyDictionary[PeriodicArray, dict[tuple[float, str], weakref.ref]] = (
+    weakref.WeakKeyDictionary()
+)
+#: The last RECENT analyses computed, held so that callers that drop the analysis
+#: between calls (the slab, the continuum law and the command line each ask for it)
+#: reuse it instead of recomputing.
+_RECENT: deque[PeriodicAnalysis] = deque(maxlen=RECENT)
+
+
+def analyze(
+    array: PeriodicArray,
+    rtol: float = RANK_RTOL,
+    solver: str = "auto",
+    progress: Progress | None = None,
+) -> PeriodicAnalysis:
+    """``PeriodicAnalysis(array, rtol, solver, progress).compute()``, computed once.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        The array.
+    rtol : float
+        Relative tolerance of every rank decision.
+    solver : {"auto", "dense", "sparse"}
+        See :class:`PeriodicAnalysis`.
+    progress : callable, optional
+        ``progress(stage, fraction)`` while the analysis is computed (not called when
+        it comes from the cache).
+
+    Returns
+    -------
+    PeriodicAnalysis
+        The computed analysis; the same object for the same array and options as
+        long as it is in use.
+
+    Notes
+    -----
+    Arrays are immutable, so the analysis of one array object with the same options
+    never changes. This module keeps it (weakly, by array identity) and returns the
+    same object while anything holds it or while it is among the last
+    :data:`RECENT` analyses computed; it is forgotten when its array is
+    garbage-collected. :func:`clear_cache` forgets everything.
     """
-    per_array = array.__dict__.setdefault("_analyses", {})
     key = (float(rtol), solver)
-    if key not in per_array:
-        per_array[key] = PeriodicAnalysis(array, rtol, solver).compute()
-    return per_array[key]
+    per_array = _CACHE.setdefault(array, {})
+    ref = per_array.get(key)
+    an = ref() if ref is not None else None
+    if an is None:
+        an = PeriodicAnalysis(array, rtol, solver, progress).compute()
+        an.progress = None  # the caller's callback is not kept with the cached analysis
+        per_array[key] = weakref.ref(an)
+        _RECENT.append(an)
+    return an
+
+
+def cached_analyses() -> int:
+    """Number of analyses the cache can still hand out (alive and recorded)."""
+    return sum(1 for per in _CACHE.values() for ref in per.values() if ref() is not None)
+
+
+def clear_cache() -> None:
+    """Forget every cached analysis (the objects already handed out stay valid)."""
+    _RECENT.clear()
+    _CACHE.clear()
