@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import granstress.report as report
+import granstress.report.sections as registry
 from granstress.cli import main
 from granstress.report import Section, SectionSpec, Settings, run_section
 from granstress.report.core import Check, subspace_distance
@@ -184,21 +184,13 @@ def test_a_wrong_closed_form_makes_the_section_fail(monkeypatch):
     assert any("sym(P)" in n for n in failed)
 
 
-def test_a_missing_module_is_reported_not_available(monkeypatch):
-    monkeypatch.setitem(sys.modules, "granstress.periodic.mohr", None)
-    spec = next(s for s in report.SECTIONS if s.key == "mohr")
-    sec = run_section(spec, Settings(quick=True))
-    assert not sec.available and not sec.passed
-    assert "granstress.periodic.mohr" in sec.missing
-
-
 def test_exit_code_1_when_a_claim_fails_and_the_report_is_still_written(
     tmp_path, monkeypatch, capsys
 ):
     def failing(sec: Section, st: Settings) -> None:
         sec.add(Check("a claim that does not hold", 0.5, 1e-9))
 
-    monkeypatch.setattr(report, "SECTIONS", (_spec(failing),))
+    monkeypatch.setattr(registry, "SECTIONS", (_spec(failing),))
     out = tmp_path / "rep"
     assert main(["reproduce", "--out", str(out), "--no-progress"]) == 1
     doc = _strict_json(out / "results.json")
@@ -238,7 +230,7 @@ def test_output_is_replaced_atomically(tmp_path, monkeypatch):
         raise KeyboardInterrupt
 
     out = tmp_path / "rep"
-    monkeypatch.setattr(report, "SECTIONS", (_spec(ok),))
+    monkeypatch.setattr(registry, "SECTIONS", (_spec(ok),))
     assert main(["reproduce", "--out", str(out), "--no-progress"]) == 0
     first = (out / "results.json").read_text()
     # a second run replaces a previous report
@@ -247,7 +239,7 @@ def test_output_is_replaced_atomically(tmp_path, monkeypatch):
     second = (out / "results.json").read_text()
     assert second != first
     # an interrupted run leaves the previous report untouched and no temporary folder
-    monkeypatch.setattr(report, "SECTIONS", (_spec(ok), _spec(interrupted)))
+    monkeypatch.setattr(registry, "SECTIONS", (_spec(ok), _spec(interrupted)))
     assert main(["reproduce", "--out", str(out), "--no-progress"]) == 130
     assert (out / "results.json").read_text() == second
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
@@ -260,7 +252,7 @@ def test_progress_is_one_line_per_step_without_a_terminal(tmp_path, monkeypatch,
     def ok(sec: Section, st: Settings) -> None:
         sec.add(Check("fine", 0.0, 0.0))
 
-    monkeypatch.setattr(report, "SECTIONS", (_spec(ok), _spec(ok)))
+    monkeypatch.setattr(registry, "SECTIONS", (_spec(ok), _spec(ok)))
     assert main(["reproduce", "--out", str(tmp_path / "rep")]) == 0
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("[")]
     assert [ln.split("]")[0] for ln in lines] == ["[1/3", "[2/3", "[3/3"]

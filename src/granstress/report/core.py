@@ -6,18 +6,23 @@ list of :class:`Check` objects. Every check compares a measured deviation with a
 tolerance; a section passes when it is available, raised no error, has at least
 one check and every check passes. Nothing here decides a verdict by itself: the
 deviations come from the computations in :mod:`granstress.report.sections` and
-:mod:`granstress.report.transmission`.
+:mod:`granstress.report.transmission`. A :class:`SectionSpec` says how to compute
+one section; the registry of them is :data:`granstress.report.sections.SECTIONS`.
 """
 
 from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from itertools import permutations
 from types import ModuleType
 from typing import Any
 
 import numpy as np
+
+from granstress.core.serialize import to_jsonable
 
 #: Report format version written into ``results.json``.
 REPORT_FORMAT = 1
@@ -28,6 +33,11 @@ GENERATOR_TAG = "granstress reproduce"
 
 class Unavailable(Exception):
     """A module that a section needs cannot be imported (or lacks a needed name).
+
+    The sections of :mod:`granstress.report.sections` import what they need at the
+    top of their modules; :func:`require`, :func:`optional` and
+    :attr:`SectionSpec.requires` serve :mod:`granstress.report.transmission`, which
+    still names its modules as strings.
 
     Parameters
     ----------
@@ -169,7 +179,7 @@ class Table:
             "key": self.key,
             "caption": self.caption,
             "columns": list(self.columns),
-            "rows": [[jsonable(c) for c in r] for r in self.rows],
+            "rows": [[to_jsonable(c) for c in r] for r in self.rows],
         }
 
 
@@ -218,7 +228,8 @@ class Section:
     tables, figures, checks : lists
         Computed content.
     results : dict
-        Every number of the section (JSON-ready after :func:`jsonable`).
+        Every number of the section (strict JSON after
+        :func:`granstress.core.serialize.to_jsonable`).
     available : bool
         False when a needed module is missing.
     missing : str
@@ -282,7 +293,7 @@ class Section:
             "checks": [c.to_dict() for c in self.checks],
             "tables": [t.to_dict() for t in self.tables],
             "figures": [{"file": f.filename, "caption": f.caption} for f in self.figures],
-            "results": jsonable(self.results),
+            "results": to_jsonable(self.results),
             "seconds": self.seconds,
         }
 
@@ -315,27 +326,31 @@ class Settings:
         return [int(s) for s in self.rng(stream).integers(0, 2**31 - 1, size=n)]
 
 
-def jsonable(x: Any) -> Any:
-    """Convert numpy values, tuples and non-finite floats into strict-JSON values.
+@dataclass(frozen=True)
+class SectionSpec:
+    """A section of the report: its heading, the paper's claim and how to compute it.
 
-    Non-finite floats become ``None``.
+    Attributes
+    ----------
+    key : str
+        Identifier.
+    title : str
+        Heading.
+    paper : str
+        What the paper states.
+    requires : tuple of str
+        granstress modules checked with :func:`require` before computing (missing:
+        the section is "not available"); empty for sections that import their
+        modules at the top.
+    compute : callable
+        ``compute(section, settings)`` fills the section.
     """
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, bool | np.bool_):
-        return bool(x)
-    if isinstance(x, int | np.integer):
-        return int(x)
-    if isinstance(x, float | np.floating):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    if isinstance(x, complex | np.complexfloating):
-        return {"re": jsonable(float(np.real(x))), "im": jsonable(float(np.imag(x)))}
-    return x
+
+    key: str
+    title: str
+    paper: str
+    requires: tuple[str, ...]
+    compute: Callable[[Section, Settings], None]
 
 
 # ------------------------------------------------------------------ numerics
@@ -415,8 +430,6 @@ def match_lines(measured: np.ndarray, predicted: np.ndarray) -> tuple[list[int],
         Largest angle (degrees) over the matched pairs; ``inf`` when the counts
         differ or either list is empty.
     """
-    from itertools import permutations
-
     m, p = len(measured), len(predicted)
     if m == 0 or p == 0 or m != p:
         return [-1] * m, float("inf")

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from granstress.report.core import GENERATOR_TAG, REPORT_FORMAT, Section, fmt, jsonable
+from granstress.core.serialize import dumps
+from granstress.report.core import GENERATOR_TAG, REPORT_FORMAT, Section, fmt
 
 _CODE = re.compile(r"`([^`]+)`")
 
@@ -335,4 +335,4 @@ def render_json(sections: list[Section], info: RunInfo) -> str:
         "passed": all(s.passed for s in sections),
         "sections": [s.to_dict() for s in sections],
     }
-    return json.dumps(jsonable(doc), indent=2, allow_nan=False) + "\n"
+    return dumps(doc)

@@ -18,39 +18,22 @@ import sys
 import tempfile
 import time
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
 from granstress.core.errors import InputError
-from granstress.report.core import GENERATOR_TAG, Section, Settings, Unavailable, require
+from granstress.report import sections as registry
+from granstress.report.core import (
+    GENERATOR_TAG,
+    Section,
+    SectionSpec,
+    Settings,
+    Unavailable,
+    require,
+)
 from granstress.report.render import RunInfo, render_html, render_json, render_markdown
-
-
-@dataclass(frozen=True)
-class SectionSpec:
-    """A section of the report: its heading, the paper's claim and how to compute it.
-
-    Attributes
-    ----------
-    key : str
-        Identifier.
-    title : str
-        Heading.
-    paper : str
-        What the paper states.
-    requires : tuple of str
-        granstress modules needed (missing: the section is "not available").
-    compute : callable
-        ``compute(section, settings)`` fills the section.
-    """
-
-    key: str
-    title: str
-    paper: str
-    requires: tuple[str, ...]
-    compute: Callable[[Section, Settings], None]
 
 
 @dataclass
@@ -78,7 +61,21 @@ class ReportResult:
 
 
 def run_section(spec: SectionSpec, settings: Settings) -> Section:
-    """Compute one section, turning missing modules and errors into a failing section."""
+    """Compute one section, turning missing modules and errors into a failing section.
+
+    Parameters
+    ----------
+    spec : SectionSpec
+        What to compute.
+    settings : Settings
+        Sizes and seed of the run.
+
+    Returns
+    -------
+    Section
+        Filled; ``available`` is False when a module of ``spec.requires`` is missing,
+        ``error`` holds what the computation raised.
+    """
     sec = Section(spec.key, spec.title, spec.paper, spec.requires)
     t0 = time.perf_counter()
     try:
@@ -217,7 +214,7 @@ def build_report(
     progress : bool
         Show progress on standard error.
     specs : sequence of SectionSpec, optional
-        Sections to compute (default: all, :data:`granstress.report.SECTIONS`).
+        Sections to compute (default: all, :data:`granstress.report.sections.SECTIONS`).
 
     Returns
     -------
@@ -233,9 +230,7 @@ def build_report(
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError("--seed", f"must be a non-negative integer, got {seed!r}")
     if specs is None:
-        from granstress.report import SECTIONS
-
-        specs = SECTIONS
+        specs = registry.SECTIONS
     out = Path(out).expanduser().absolute()
     _check_destination(out)
     out.parent.mkdir(parents=True, exist_ok=True)
