@@ -149,8 +149,18 @@ def render_html(sections: list[Section], info: RunInfo) -> str:
     -------
     str
     """
+    parts = _html_head(sections, info)
+    parts += _html_summary(sections)
+    for i, s in enumerate(sections, 1):
+        parts += _section_html(i, s)
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"
+
+
+def _html_head(sections: list[Section], info: RunInfo) -> list[str]:
+    """Document head, title, run facts, overall verdict and units."""
     n_pass = sum(s.passed for s in sections)
-    parts = [
+    return [
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
@@ -176,6 +186,12 @@ def render_html(sections: list[Section], info: RunInfo) -> str:
         "as dimensionless tensors (only their directions in the space of symmetric "
         "tensors matter). Subspaces of tensors are compared by the sine of their largest "
         "principal angle (Frobenius inner product).</p>",
+    ]
+
+
+def _html_summary(sections: list[Section]) -> list[str]:
+    """The summary table: one row per section with its verdict."""
+    parts = [
         '<div class="scroll"><table><caption>Summary</caption><tr><th class="text">section</th>'
         '<th class="text">verdict</th><th>checks</th><th>time (s)</th></tr>',
     ]
@@ -187,38 +203,41 @@ def render_html(sections: list[Section], info: RunInfo) -> str:
             f"<td>{s.seconds:.1f}</td></tr>"
         )
     parts.append("</table></div>")
-    for i, s in enumerate(sections, 1):
-        parts.append(f'<h2 id="{s.key}">{i}. {_inline(s.title)}{_status_badge(s)}</h2>')
-        parts.append("<h3>The paper</h3>")
-        parts.append(f"<blockquote>{_inline(s.paper)}</blockquote>")
-        parts.append("<h3>What granstress computed</h3>")
-        if not s.available:
-            parts.append(
-                f'<p class="note">Not available: {_inline(s.missing)}. The section '
-                "cannot be checked and fails.</p>"
-            )
-        for p in s.text:
-            parts.append(f"<p>{_inline(p)}</p>")
-        for t in s.tables:
-            parts.append(_table_html(t.display_caption, t.columns, t.display_rows))
-        for f in s.figures:
-            b64 = base64.b64encode(f.png).decode("ascii")
-            parts.append(
-                f'<figure><img alt="{html.escape(f.caption)}" '
-                f'src="data:image/png;base64,{b64}"><figcaption>{_inline(f.caption)}'
-                "</figcaption></figure>"
-            )
-        for n in s.notes:
-            parts.append(
-                f'<p class="note"><b>Where this differs from the paper.</b> {_inline(n)}</p>'
-            )
-        if s.error:
-            parts.append(f'<p class="note">Error: {_inline(s.error)}</p>')
-        if s.checks:
-            parts.append(_table_html(_CHECKS_CAPTION, _CHECKS_COLUMNS, _check_rows(s)))
-        parts.append(f'<p class="verdict">{_inline(_verdict_line(s))}</p>')
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+    return parts
+
+
+def _section_html(i: int, s: Section) -> list[str]:
+    """Section ``i`` of the page: the claim, what was computed, checks, verdict."""
+    parts = [
+        f'<h2 id="{s.key}">{i}. {_inline(s.title)}{_status_badge(s)}</h2>',
+        "<h3>The paper</h3>",
+        f"<blockquote>{_inline(s.paper)}</blockquote>",
+        "<h3>What granstress computed</h3>",
+    ]
+    if not s.available:
+        parts.append(
+            f'<p class="note">Not available: {_inline(s.missing)}. The section '
+            "cannot be checked and fails.</p>"
+        )
+    for p in s.text:
+        parts.append(f"<p>{_inline(p)}</p>")
+    for t in s.tables:
+        parts.append(_table_html(t.display_caption, t.columns, t.display_rows))
+    for f in s.figures:
+        b64 = base64.b64encode(f.png).decode("ascii")
+        parts.append(
+            f'<figure><img alt="{html.escape(f.caption)}" '
+            f'src="data:image/png;base64,{b64}"><figcaption>{_inline(f.caption)}'
+            "</figcaption></figure>"
+        )
+    for n in s.notes:
+        parts.append(f'<p class="note"><b>Where this differs from the paper.</b> {_inline(n)}</p>')
+    if s.error:
+        parts.append(f'<p class="note">Error: {_inline(s.error)}</p>')
+    if s.checks:
+        parts.append(_table_html(_CHECKS_CAPTION, _CHECKS_COLUMNS, _check_rows(s)))
+    parts.append(f'<p class="verdict">{_inline(_verdict_line(s))}</p>')
+    return parts
 
 
 def _table_html(caption: str, columns: list[str], rows: list[list[Any]]) -> str:

@@ -20,7 +20,7 @@ from granstress.periodic.analysis import analyze
 from granstress.plot import figures as plots
 from granstress.report import figures as F
 from granstress.report.core import Check, Figure, Section, Settings, Table
-from granstress.report.sections.common import mandel, n_T
+from granstress.report.sections.common import mandel, n_T, rank
 
 PAPER = (
     "Discussion: 'we find a general universality class GL of mechanical constitutive "
@@ -114,9 +114,7 @@ def paper_class(arr: PeriodicArray, kind: str | None) -> str:
     scale = float(np.max(np.abs(M))) if M.size else 0.0
     if scale < 1e-12:
         return "DL"
-    sv = np.linalg.svd(M / scale, compute_uv=False)
-    rank = int(np.count_nonzero(sv > 1e-8 * sv[0]))
-    if rank < (d * d - d) // 2:
+    if rank(M / scale) < (d * d - d) // 2:
         return "mixed"
     iso = mandel(np.eye(d)[None])[0]
     on_iso = float(np.max(np.abs(M @ iso))) / (scale * np.sqrt(d))

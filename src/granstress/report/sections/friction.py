@@ -25,6 +25,7 @@ from granstress.report.sections.common import (
     dist,
     mandel,
     n_T,
+    rank,
     tally,
 )
 
@@ -319,8 +320,7 @@ def diamond_ensemble(st: Settings, rng: np.random.Generator) -> DiamondEnsemble:
         arr = generators.diamond(c=random_c(rng, 3), seed=seed)
         an = analyze(arr)
         L = closedforms.diamond_law(arr)  # (3, 3, 3): component k of c x sigma s
-        sv = np.linalg.svd(mandel(L), compute_uv=False)
-        tally(out.ranks, int(np.count_nonzero(sv > 1e-8 * sv[0])))
+        tally(out.ranks, rank(mandel(L)))
         cc = generators.intracell_displacement(arr)
         along = np.einsum("k,kij->ij", cc / np.linalg.norm(cc), L)
         out.worst_along_c = max(
