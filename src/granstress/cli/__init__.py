@@ -2,7 +2,7 @@
 
 Each sub-command lives in its own module exposing ``register(subparsers)``, which
 adds a parser whose ``func(args) -> int`` runs the command. Errors of the
-:class:`~granstress.errors.GranstressError` family become a one-line message on
+:class:`~granstress.core.errors.GranstressError` family become a one-line message on
 standard error and exit code 2; nothing is written to standard output then.
 """
 

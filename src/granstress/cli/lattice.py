@@ -1,12 +1,12 @@
 """``granstress lattice NAME [--seed S] [--param KEY=VALUE ...] [--KEY VALUE ...]``.
 
-Prints the array built by :func:`granstress.generators.generate` as JSON (the
+Prints the array built by :func:`granstress.model.generators.generate` as JSON (the
 contract format) on standard output; ``granstress lattice --list`` lists the
 arrays and their parameters. Parameters are given either as ``--param key=value``
 (repeatable) or as named options (``--normal-tilt 0.2``, ``--c 0.1,0.05``).
 Values are parsed strictly: a float must be a finite number, a vector is ``d``
 comma-separated numbers, a matrix is rows separated by ``;`` (or JSON). A bad value
-raises :class:`~granstress.errors.InputError` naming the option (exit code 2).
+raises :class:`~granstress.core.errors.InputError` naming the option (exit code 2).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Every rank decision in granstress goes through :func:`decide_rank`, which returns
 a :class:`RankDecision` recording the tolerance used and the singular-value gap it
 relied on (smallest singular value kept, largest dropped). Matrices passed here are
-dimensionless (see :mod:`granstress.equilibrium`), so the rule
+dimensionless (see :mod:`granstress.periodic.equilibrium`), so the rule
 
     rank = #{ s_i > rtol * max(s_max, 1) },   rtol = RANK_RTOL = 1e-8
 

@@ -1,7 +1,7 @@
 """Periodic arrays of rigid grains: grains, contacts and the lattice.
 
 The model layer is immutable: a :class:`PeriodicArray` is built once (from Python
-through :class:`ArrayBuilder`, or from a file through :mod:`granstress.io`) and
+through :class:`ArrayBuilder`, or from a file through :mod:`granstress.model.io`) and
 validated on construction; its numpy arrays are read-only.
 
 Conventions (see ``docs/theory.md``):

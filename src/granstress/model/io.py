@@ -4,7 +4,7 @@ Reading is strict. A document is first checked against a typed schema (pydantic,
 mode: no coercion of strings to numbers, booleans are not numbers, integers are not
 booleans, ``1.0`` is not an integer, NaN and infinities are rejected), then for
 consistency (dimension, lattice, grain names, contacts). Every problem raises
-:class:`~granstress.errors.InputError` whose message is one line naming the field by
+:class:`~granstress.core.errors.InputError` whose message is one line naming the field by
 its index path::
 
     contacts[2].normal: must not be the zero vector
