@@ -336,7 +336,7 @@ def test_bad_rtol(value: str, capsys: pytest.CaptureFixture[str]) -> None:
 def test_analysis_failure_is_one_line(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    def broken(array, rtol, solver="auto"):
+    def broken(array, rtol, solver="auto", progress=None):
         raise np.linalg.LinAlgError("SVD did not converge\nin Linear Least Squares")
 
     monkeypatch.setattr(cli_analyze, "analyze", broken)
@@ -376,3 +376,59 @@ def test_non_finite_report_is_an_error(
     rc, out, err = run_main(["analyze", str(example("cubic-spheres")), "--json"], capsys)
     assert (rc, out) == (2, "")
     assert err.startswith("granstress: error: the report contains non-finite numbers")
+
+
+# ---------------------------------------------------------------------- progress
+def _big_array():
+    from granstress.model.generators import triangular
+
+    return triangular(seed=3).supercell(np.array([[27, 0], [0, 28]]))  # 2268 unknowns
+
+
+def test_big_analysis_reports_progress_on_stderr_only(tmp_path, capsys):
+    from granstress.model.io import dumps_array
+
+    path = tmp_path / "big.json"
+    path.write_text(dumps_array(_big_array()))
+    rc, out, err = run_main(["analyze", str(path), "--json"], capsys)
+    assert rc == 0
+    assert json.loads(out)["class"] == "GL"  # stdout holds the JSON alone
+    prefix = "granstress analyze: "
+    assert all(line.startswith(prefix) for line in err.splitlines())
+    stages = [line[len(prefix) :].rsplit(" (", 1)[0] for line in err.splitlines()]
+    assert stages == ["E(0)", "null spaces", "stresses", "done"]
+    rc, out, err = run_main(["analyze", str(path), "--json", "--no-progress"], capsys)
+    assert rc == 0 and err == ""
+
+
+def test_small_analysis_is_quiet_unless_on_a_terminal(capsys):
+    rc, _out, err = run_main(["analyze", str(example("honeycomb-frictional"))], capsys)
+    assert rc == 0 and err == ""
+
+
+class _Terminal:
+    def __init__(self) -> None:
+        self.text = []
+
+    def isatty(self) -> bool:
+        return True
+
+    def write(self, s: str) -> int:
+        self.text.append(s)
+        return len(s)
+
+    def flush(self) -> None:
+        pass
+
+
+def test_progress_reporter_choices():
+    from granstress.model.io import load_array
+
+    small = load_array(example("honeycomb-frictional"))
+    with cli_analyze.progress_reporter(small, stream=_Terminal()) as cb:
+        assert cb is not None  # a terminal always shows it
+        cb("null spaces", 0.05)
+    with cli_analyze.progress_reporter(small, enabled=False, stream=_Terminal()) as cb:
+        assert cb is None
+    with cli_analyze.progress_reporter(small, stream=open(os.devnull, "w")) as cb:  # noqa: SIM115
+        assert cb is None

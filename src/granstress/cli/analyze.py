@@ -1,22 +1,29 @@
-"""``granstress analyze FILE [--json] [--rtol X]``: k = 0 and first-order analysis.
+"""``granstress analyze FILE [--json] [--rtol X] [--solver S] [--no-progress]``.
 
-The default output is a readable summary (rich tables): counts, class, the allowed
-stresses and constitutive equations, the characteristic (ray) directions, the
-differential law and the rank decisions with their singular-value gaps. ``--json``
-prints :meth:`~granstress.analysis.PeriodicAnalysis.to_dict` instead.
+The k = 0 and first-order analysis. The default output is a readable summary (rich
+tables): counts, class, the allowed stresses and constitutive equations, the
+characteristic (ray) directions, the differential law and the rank decisions with
+their singular-value gaps. ``--json`` prints
+:meth:`~granstress.periodic.analysis.PeriodicAnalysis.to_dict` instead.
+
+Progress goes to standard error, never to standard output: a rich status line when
+standard error is a terminal, one plain line per stage for big cells (more than
+``SPARSE_ANALYSIS_LIMIT`` unknowns) otherwise, nothing with ``--no-progress``.
 
 The whole output is built before anything is written, so a failure leaves standard
-output empty. Every failure raises a :class:`~granstress.errors.GranstressError`
+output empty. Every failure raises a :class:`~granstress.core.errors.GranstressError`
 (turned into a one-line message and exit code 2 by :func:`granstress.cli.main`).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
-from collections.abc import Callable, Iterable, Mapping
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any, TypeVar
 
 import numpy as np
@@ -26,9 +33,10 @@ from rich.table import Table
 from rich.text import Text
 
 from granstress.core.errors import AnalysisError, GranstressError
-from granstress.core.linalg import RANK_RTOL, RankDecision
+from granstress.core.linalg import RANK_RTOL, SPARSE_ANALYSIS_LIMIT, RankDecision
+from granstress.model.array import PeriodicArray
 from granstress.model.io import load_array
-from granstress.periodic.analysis import PeriodicAnalysis, analyze
+from granstress.periodic.analysis import PeriodicAnalysis, Progress, analyze
 from granstress.periodic.closedforms import closed_form_report
 
 _T = TypeVar("_T")
@@ -99,6 +107,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="null spaces of E(0): dense SVD, or sparse Lanczos for large cells "
         "(default auto: sparse above 2000 unknowns)",
     )
+    p.add_argument("--no-progress", action="store_true", help="no progress output on stderr")
     p.set_defaults(func=run)
     return p
 
@@ -120,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        ``file``, ``json`` and ``rtol``.
+        ``file``, ``json``, ``rtol``, ``solver`` and ``no_progress``.
 
     Returns
     -------
@@ -128,8 +137,15 @@ def run(args: argparse.Namespace) -> int:
         0 on success (errors are raised as GranstressError).
     """
     array = load_array(args.file)
-    an = _guarded("analysis", lambda: analyze(array, rtol=args.rtol, solver=args.solver))
-    cf = _guarded("closed-form check", lambda: closed_form_report(array, rtol=args.rtol))
+    show = not getattr(args, "no_progress", False)
+    with progress_reporter(array, enabled=show) as progress:
+        an = _guarded(
+            "analysis",
+            lambda: analyze(array, rtol=args.rtol, solver=args.solver, progress=progress),
+        )
+        cf = _guarded(
+            "closed-form check", lambda: closed_form_report(array, rtol=args.rtol, analysis=an)
+        )
     if args.json:
         text = _guarded("writing the report", lambda: json_report(an, closed_form=cf))
     else:
@@ -138,6 +154,59 @@ def run(args: argparse.Namespace) -> int:
     sys.stdout.write(text)
     sys.stdout.flush()
     return 0
+
+
+# ---------------------------------------------------------------------- progress
+@contextlib.contextmanager
+def progress_reporter(
+    array: PeriodicArray, enabled: bool = True, stream: Any = None
+) -> Iterator[Progress | None]:
+    """A progress callback for :func:`~granstress.periodic.analysis.analyze`, on stderr.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        The array about to be analysed (its size decides whether to report).
+    enabled : bool
+        False: no progress at all (``--no-progress``).
+    stream : file-like, optional
+        Where to write; standard error by default.
+
+    Yields
+    ------
+    callable or None
+        ``progress(stage, fraction)``, or None when nothing is shown: a rich status
+        line when the stream is a terminal; one line per stage, with the elapsed
+        time, when the cell has more than ``SPARSE_ANALYSIS_LIMIT`` unknowns;
+        nothing otherwise.
+    """
+    out = sys.stderr if stream is None else stream
+    tty = bool(getattr(out, "isatty", lambda: False)())
+    if not enabled or not (tty or array.n_unknowns > SPARSE_ANALYSIS_LIMIT):
+        yield None
+        return
+    size = f"{array.n_unknowns} unknowns, {array.n_equations} equations"
+    t0 = time.perf_counter()
+    if not tty:
+
+        def plain(stage: str, fraction: float) -> None:
+            elapsed = time.perf_counter() - t0
+            print(
+                f"granstress analyze: {stage} ({fraction:.0%}, {elapsed:.1f} s; {size})",
+                file=out,
+                flush=True,
+            )
+
+        yield plain
+        return
+    console = Console(file=out, highlight=False)
+    with console.status(f"analysing ({size})") as status:
+
+        def live(stage: str, fraction: float) -> None:
+            elapsed = time.perf_counter() - t0
+            status.update(f"analysing ({size}): {stage}, {fraction:.0%}, {elapsed:.1f} s")
+
+        yield live
 
 
 # ---------------------------------------------------------------------- JSON

@@ -2,7 +2,7 @@
 
 Every law is returned as a stack of symmetric matrices ``N_j`` (shape ``(n, d, d)``)
 with ``N_j : sigma = 0`` for every supported stress; a one-matrix law is
-Frobenius-normalised. The general engine (:class:`~granstress.analysis.PeriodicAnalysis`)
+Frobenius-normalised. The general engine (:class:`~granstress.periodic.analysis.PeriodicAnalysis`)
 is the authority: :func:`subspace_distance` compares the span of a closed form with
 the engine's ``constitutive_equations`` and :func:`closed_form_report` does it for
 any array of a recognised kind.
@@ -32,7 +32,9 @@ Laws:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from itertools import combinations
+from typing import Any
 
 import numpy as np
 
@@ -227,7 +229,7 @@ def chirality(array: PeriodicArray) -> float:
     FPA, in particular for every mirror-symmetric array; ``|chi| < 1`` exactly when
     N is indefinite (hyperbolic), and then ``|chi| = sin(phi_min)``, the smallest
     Mohr-Coulomb angle mobilised by the states the law allows
-    (:func:`granstress.mohr.law_friction`).
+    (:func:`granstress.periodic.mohr.law_friction`).
 
     Parameters
     ----------
@@ -520,7 +522,7 @@ def honeycomb_law(array: PeriodicArray) -> np.ndarray:
     ``a_i`` are the cell translations of the two intercell contacts described from
     A to B (A the first grain of the intracell contact); reversing both changes
     nothing, reversing one would give ``a1 + a2`` and a wrong law. ``c`` is
-    :func:`~granstress.generators.intracell_displacement`. Zero at ``c = 0``.
+    :func:`~granstress.model.generators.intracell_displacement`. Zero at ``c = 0``.
     """
     if array.dimension != 2:
         raise InputError("dimension", "the honeycomb law is two-dimensional")
@@ -579,125 +581,113 @@ def detect_kind(array: PeriodicArray) -> str | None:
     return None
 
 
-def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL) -> dict:
-    """Compare the paper's closed form for this array with the engine.
+@dataclass(frozen=True)
+class _ClosedForm:
+    """The paper's closed form for one array: equations ``(n, d, d)``, the paper's
+    equation in words, the paper's count of equations and kind-specific numbers."""
 
-    Parameters
-    ----------
-    array : PeriodicArray
-    rtol : float
-        Rank tolerance for the engine and for the closed form's rank.
+    equations: np.ndarray
+    paper: str
+    expected: int
+    extra: dict[str, Any]
 
-    Returns
-    -------
-    dict
-        ``kind``, ``paper_equation``, ``equations`` (list of d x d lists),
-        ``rank``, ``expected_rank`` (what the paper's counting gives),
-        ``engine_class``, ``engine_stress_dimension``, ``engine_equations``,
-        ``distance`` (:func:`subspace_distance` between the closed form and the
-        engine's N), ``agrees`` (distance < 1e-8), ``note`` (plain language) and
-        kind-specific extras.
-    """
-    from granstress.periodic.analysis import PeriodicAnalysis
 
-    kind = detect_kind(array)
-    an = PeriodicAnalysis(array, rtol).compute()
-    engine_N = an.constitutive_equations
-    d = array.dimension
-    out: dict = {
-        "kind": kind,
-        "engine_class": an.class_,
-        "engine_stress_dimension": an.stress_dimension,
-        "engine_equations": engine_N.tolist(),
-        "engine_differential_equations": len(an.differential_equations)
-        if an.class_ not in ("hyperstatic", "hypostatic")
-        else 0,
+def _triangular_form(array: PeriodicArray, engine_N: np.ndarray, rtol: float) -> _ClosedForm:
+    P = triangular_order_parameter(array)
+    tr = float(np.trace(P))
+    extra = {
+        "order_parameter": P.tolist(),
+        "trace_P": tr,
+        "relative_trace_P": tr / float(np.linalg.norm(_sym(P))),
+        "chirality": chirality(array),
     }
-    if kind is None:
-        out.update(
-            paper_equation=None, equations=[], rank=0, expected_rank=None, distance=None,
-            agrees=None, note="No closed form of the paper applies to this array.",
-        )  # fmt: skip
-        return out
-    extra: dict = {}
+    paper = "Tr(P.S) = 0, P = R m2 R a1 - R m1 R a2 (eqs. 6-7)"
+    return _ClosedForm(triangular_law(array), paper, 1, extra)
+
+
+def _fcc_form(array: PeriodicArray, engine_N: np.ndarray, rtol: float) -> _ClosedForm:
+    paper_eqs = fcc_paper_equations(array)
+    scaling = None if paper_eqs is None else fcc_paper_scaling(array)
+    extra = {
+        "paper_scaling_exists": paper_eqs is not None,
+        "paper_scaling": None if scaling is None else scaling.tolist(),
+        "paper_equations_distance": None
+        if paper_eqs is None
+        else subspace_distance(paper_eqs, engine_N, rtol),
+    }
+    paper = "(a1 x a2 m3 x m4 - a3 x a4 m1 x m2) : S = 0, six circuits (eq. 10)"
+    return _ClosedForm(fcc_circuit_equations(array), paper, 3, extra)
+
+
+def _cubic_form(array: PeriodicArray, engine_N: np.ndarray, rtol: float) -> _ClosedForm:
+    d = array.dimension
+    G = array.translations @ array.translations.T
+    ortho = bool(np.max(np.abs(G - np.diag(np.diag(G)))) <= 1e-12 * np.max(np.abs(G)))
+    extra = {"orthogonal_axes": ortho, "supported": cubic_supported_stresses(array).tolist()}
+    paper = "only normal stresses along the lattice axes (span of a_i a_i)"
+    return _ClosedForm(cubic_law(array), paper, d * (d - 1) // 2, extra)
+
+
+def _two_grain_form(array: PeriodicArray, engine_N: np.ndarray, rtol: float) -> _ClosedForm:
+    """Honeycomb (eq. 13) or diamond (eq. 14), with the exact torque law beside it."""
+    honeycomb = array.dimension == 2
+    gen = torque_law(array)
+    c = intracell_displacement(array)
+    extra: dict[str, Any] = {"c": c.tolist(), "general_equations": gen.tolist()}
+    if not honeycomb:
+        extra["general_rank"] = _rank(gen, rtol)
+    extra["general_distance"] = subspace_distance(gen, engine_N, rtol)
+    displaced = not np.allclose(c, 0.0, atol=1e-12 * array.length_scale)
+    if honeycomb:
+        paper = "c x sigma x (a1 - a2) = 0 (eq. 13)"
+        return _ClosedForm(honeycomb_law(array), paper, 1 if displaced else 0, extra)
+    paper = "c x sigma.(a1 x a2 + a2 x a3 + a3 x a1) = 0 (eq. 14)"
+    return _ClosedForm(diamond_law(array), paper, 3 if displaced else 0, extra)
+
+
+_FORMS = {
+    "triangular": _triangular_form,
+    "fcc": _fcc_form,
+    "cubic": _cubic_form,
+    "honeycomb": _two_grain_form,
+    "diamond": _two_grain_form,
+}
+
+
+def _note(kind: str, form: _ClosedForm, an: Any, distance: float) -> str:
+    """The plain-language comparison of the closed form with the engine."""
+    x = form.extra
     if kind == "triangular":
-        eqs = triangular_law(array)
-        P = triangular_order_parameter(array)
-        tr = float(np.trace(P))
-        extra = {
-            "order_parameter": P.tolist(),
-            "trace_P": tr,
-            "relative_trace_P": tr / float(np.linalg.norm(_sym(P))),
-            "chirality": chirality(array),
-        }
-        paper = "Tr(P.S) = 0, P = R m2 R a1 - R m1 R a2 (eqs. 6-7)"
-        expected = 1
         note = (
             "One linear equation N ~ sym(P); FPA iff Tr P = 0. Tr P / |sym P| = "
-            f"{extra['relative_trace_P']:.3g}; chirality (= sin of the smallest mobilised "
-            f"friction angle when hyperbolic) {extra['chirality']:.3g}."
+            f"{x['relative_trace_P']:.3g}; chirality (= sin of the smallest mobilised "
+            f"friction angle when hyperbolic) {x['chirality']:.3g}."
         )
     elif kind == "fcc":
-        eqs = fcc_circuit_equations(array)
-        paper_eqs = fcc_paper_equations(array)
-        extra = {
-            "paper_scaling_exists": paper_eqs is not None,
-            "paper_scaling": None if paper_eqs is None else fcc_paper_scaling(array).tolist(),  # type: ignore[union-attr]
-            "paper_equations_distance": None
-            if paper_eqs is None
-            else subspace_distance(paper_eqs, engine_N, rtol),
-        }
-        paper = "(a1 x a2 m3 x m4 - a3 x a4 m1 x m2) : S = 0, six circuits (eq. 10)"
-        expected = 3
         note = (
             "Six self-normalised circuit equations, three independent. The paper's "
             "scaling m.m'xm''=1 at every vertex "
-            + ("exists here and its literal equations agree too." if paper_eqs is not None
+            + ("exists here and its literal equations agree too." if x["paper_scaling_exists"]
                else "does not exist for these normals (sign obstruction), but the "
                "self-normalised equations still hold.")
         )  # fmt: skip
     elif kind == "cubic":
-        eqs = cubic_law(array)
-        G = array.translations @ array.translations.T
-        ortho = bool(np.max(np.abs(G - np.diag(np.diag(G)))) <= 1e-12 * np.max(np.abs(G)))
-        extra = {"orthogonal_axes": ortho, "supported": cubic_supported_stresses(array).tolist()}
-        paper = "only normal stresses along the lattice axes (span of a_i a_i)"
-        expected = d * (d - 1) // 2
-        note = "FPA iff the axes are orthogonal: " + ("they are." if ortho else "they are not.")
+        note = "FPA iff the axes are orthogonal: " + (
+            "they are." if x["orthogonal_axes"] else "they are not."
+        )
     elif kind == "honeycomb":
-        eqs = honeycomb_law(array)
-        gen = torque_law(array)
-        c = intracell_displacement(array)
-        extra = {
-            "c": c.tolist(),
-            "general_equations": gen.tolist(),
-            "general_distance": subspace_distance(gen, engine_N, rtol),
-        }
-        paper = "c x sigma x (a1 - a2) = 0 (eq. 13)"
-        expected = 0 if np.allclose(c, 0.0, atol=1e-12 * array.length_scale) else 1
         note = (
             "c = 0: no linear equation (DL)."
-            if expected == 0
+            if form.expected == 0
             else f"One linear equation; the engine finds class {an.class_}."
         )
     else:
-        eqs = diamond_law(array)
-        gen = torque_law(array)
-        c = intracell_displacement(array)
-        extra = {
-            "c": c.tolist(),
-            "general_equations": gen.tolist(),
-            "general_rank": _rank(gen, rtol),
-            "general_distance": subspace_distance(gen, engine_N, rtol),
-        }
-        paper = "c x sigma.(a1 x a2 + a2 x a3 + a3 x a1) = 0 (eq. 14)"
-        expected = 0 if np.allclose(c, 0.0, atol=1e-12 * array.length_scale) else 3
-        nT = out["engine_differential_equations"]
+        n_T = len(an.differential_equations)
         engine = (
             f"the engine finds class {an.class_}: {an.stress_dimension} supported stresses, "
-            f"{len(engine_N)} linear and {nT} differential equation(s)"
+            f"{len(an.constitutive_equations)} linear and {n_T} differential equation(s)"
         )
-        if expected == 0:
+        if form.expected == 0:
             note = f"c = 0: no linear equation; {engine}."
         else:
             note = (
@@ -705,23 +695,65 @@ def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL) -> dict:
                 "eq. 14 gives at most two independent linear equations, not the three of "
                 f"a GL law; {engine}."
             )
-    rank = _rank(eqs, rtol)
-    dist = subspace_distance(eqs, engine_N, rtol)
-    if kind in ("honeycomb", "diamond") and expected and dist >= 1e-8:
-        gd = extra["general_distance"]
+    if kind in ("honeycomb", "diamond") and form.expected and distance >= 1e-8:
         note += (
-            f" Here the closed form does not describe the engine's law (distance {dist:.2g}):"
+            f" Here the closed form does not describe the engine's law (distance {distance:.2g}):"
             " it assumes the intercell contacts at the bond midpoints; the exact torque"
-            f" balance of the two grains does (distance {gd:.2g})."
+            f" balance of the two grains does (distance {x['general_distance']:.2g})."
         )
+    return note
+
+
+def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL, analysis: Any = None) -> dict:
+    """Compare the paper's closed form for this array with the engine.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+    rtol : float
+        Rank tolerance for the engine and for the closed form's rank.
+    analysis : PeriodicAnalysis, optional
+        The engine's analysis of ``array`` with this ``rtol``; by default
+        :func:`~granstress.periodic.analysis.analyze` (computed once per array).
+
+    Returns
+    -------
+    dict
+        ``kind``, ``paper_equation``, ``equations`` (list of d x d lists),
+        ``rank``, ``expected_rank`` (what the paper's counting gives),
+        ``engine_class``, ``engine_stress_dimension``, ``engine_equations``,
+        ``engine_differential_equations``, ``distance`` (:func:`subspace_distance`
+        between the closed form and the engine's N), ``agrees`` (distance < 1e-8),
+        ``note`` (plain language) and kind-specific extras (``docs/format.md``).
+    """
+    from granstress.periodic.analysis import analyze
+
+    an = analysis if analysis is not None else analyze(array, rtol)
+    engine_N = an.constitutive_equations
+    square = an.class_ not in ("hyperstatic", "hypostatic")
+    out: dict = {
+        "kind": (kind := detect_kind(array)),
+        "engine_class": an.class_,
+        "engine_stress_dimension": an.stress_dimension,
+        "engine_equations": engine_N.tolist(),
+        "engine_differential_equations": len(an.differential_equations) if square else 0,
+    }
+    if kind is None:
+        out.update(
+            paper_equation=None, equations=[], rank=0, expected_rank=None, distance=None,
+            agrees=None, note="No closed form of the paper applies to this array.",
+        )  # fmt: skip
+        return out
+    form = _FORMS[kind](array, engine_N, rtol)
+    dist = subspace_distance(form.equations, engine_N, rtol)
     out.update(
-        paper_equation=paper,
-        equations=np.asarray(eqs).tolist(),
-        rank=rank,
-        expected_rank=expected,
+        paper_equation=form.paper,
+        equations=np.asarray(form.equations).tolist(),
+        rank=_rank(form.equations, rtol),
+        expected_rank=form.expected,
         distance=dist,
         agrees=bool(dist < 1e-8),
-        note=note,
-        **extra,
+        note=_note(kind, form, an, dist),
+        **form.extra,
     )
     return out
