@@ -386,15 +386,15 @@ def _differential(an: PeriodicAnalysis) -> list[RenderableType]:
 def _rank_table(decisions: Iterable[RankDecision], rtol: float) -> list[RenderableType]:
     t = _table()
     t.add_column("matrix", ratio=1, min_width=16)
-    for name in ("rank", "tolerance", "kept min", "dropped max", "gap", "clear"):
+    for name in ("rank", "tolerance", "smallest kept", "largest dropped", "gap", "clear"):
         t.add_column(name, justify="right", no_wrap=True)
     for dec in decisions:
         t.add_row(
             dec.what,
             f"{dec.rank}/{dec.size}",
             _sci(dec.tolerance),
-            _sci(dec.kept_min),
-            _sci(dec.dropped_max),
+            _sci(dec.smallest_kept),
+            _sci(dec.largest_dropped),
             _sci(dec.gap_ratio),
             "yes" if dec.clear else Text("NO", style="bold yellow"),
         )

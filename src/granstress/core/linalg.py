@@ -8,7 +8,7 @@ dimensionless (see :mod:`granstress.periodic.equilibrium`), so the rule
     rank = #{ s_i > rtol * max(s_max, 1) },   rtol = RANK_RTOL = 1e-8
 
 is independent of units. A decision is *clear* when the gap ratio
-``kept_min / dropped_max`` exceeds ``1 / sqrt(rtol)`` (or nothing was dropped or kept).
+``smallest_kept / largest_dropped`` exceeds ``1 / sqrt(rtol)`` (or nothing was dropped or kept).
 """
 
 from __future__ import annotations
@@ -35,9 +35,9 @@ class RankDecision:
         min(m, n) of the matrix.
     tolerance : float
         Absolute threshold on singular values.
-    kept_min : float or None
+    smallest_kept : float or None
         Smallest singular value counted as non-zero.
-    dropped_max : float or None
+    largest_dropped : float or None
         Largest singular value counted as zero.
     """
 
@@ -45,16 +45,16 @@ class RankDecision:
     rank: int
     size: int
     tolerance: float
-    kept_min: float | None
-    dropped_max: float | None
+    smallest_kept: float | None
+    largest_dropped: float | None
     rtol: float = RANK_RTOL
 
     @property
     def gap_ratio(self) -> float:
-        """kept_min / dropped_max (inf when nothing was dropped or nothing kept)."""
-        if self.kept_min is None or self.dropped_max is None or self.dropped_max == 0:
+        """smallest_kept / largest_dropped (inf when nothing was dropped or nothing kept)."""
+        if self.smallest_kept is None or self.largest_dropped is None or self.largest_dropped == 0:
             return float("inf")
-        return self.kept_min / self.dropped_max
+        return self.smallest_kept / self.largest_dropped
 
     @property
     def clear(self) -> bool:
@@ -69,8 +69,8 @@ class RankDecision:
             "rank": self.rank,
             "size": self.size,
             "tolerance": self.tolerance,
-            "smallest_kept": self.kept_min,
-            "largest_dropped": self.dropped_max,
+            "smallest_kept": self.smallest_kept,
+            "largest_dropped": self.largest_dropped,
             "gap_ratio": None if not np.isfinite(r) else r,
             "rtol": self.rtol,
             "clear": self.clear,
