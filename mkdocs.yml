@@ -43,6 +43,8 @@ nav:
   - Home: index.md
   - Theory and conventions: theory.md
   - Worked examples: examples.md
+  - Command line: cli.md
+  - File format and JSON output: format.md
   - The contract: contract.md
   - Stress transmission: transmission.md
   - Paper vs engine: paper-vs-engine.md
