@@ -94,9 +94,7 @@ def run_case(kind: str, n: int) -> dict:
     """
     import numpy as np
 
-    import granstress.transmission.response  # noqa: F401  (imported before timing)
-    import granstress.transmission.solve  # noqa: F401
-    from granstress.transmission.slab import build_slab
+    from granstress.transmission import build_slab, solve, stream  # imported before timing
 
     arr = cubic() if kind == "cubic3d" else fcc() if kind.endswith("3d") else triangular()
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -107,9 +105,9 @@ def run_case(kind: str, n: int) -> dict:
         slab = build_slab(arr, w, w)
         out.update(width=w, depth=w)
         if kind == "stream":
-            r = slab.stream(n_depths=16)
+            r = stream(slab, n_depths=16)
         else:
-            r = slab.solve(method=kind)
+            r = solve(slab, method=kind)
         t1 = time.perf_counter()
         rays = r.rays
         t2 = time.perf_counter()
@@ -121,13 +119,13 @@ def run_case(kind: str, n: int) -> dict:
             rays_s=t2 - t1,
             total_s=t2 - t0,
             timings=r.timings,
-            rays=[[round(v, 6) for v in x["direction"]] + [round(x["share"], 6)] for x in rays],
+            rays=[[round(v, 6) for v in x.direction] + [round(x.share, 6)] for x in rays],
         )
     elif kind == "cubic3d":
         w = int(round(n ** (1 / 3)))
         slab = build_slab(arr, w, w, layer=CUBIC_LAYER)
         out.update(width=w, depth=w)
-        r = slab.solve()
+        r = solve(slab)
         t1 = time.perf_counter()
         out.update(
             grains=slab.n_grains,
@@ -142,7 +140,7 @@ def run_case(kind: str, n: int) -> dict:
         w = max(3, int(round(math.sqrt(n / FCC_DEPTH))))
         slab = build_slab(arr, w, FCC_DEPTH, layer=FCC_LAYER)
         out.update(width=w, depth=FCC_DEPTH)
-        r = slab.solve(method="fft" if kind == "fft3d" else "spsolve", max_amplification=None)
+        r = solve(slab, method="fft" if kind == "fft3d" else "spsolve", max_amplification=None)
         t1 = time.perf_counter()
         out.update(
             grains=slab.n_grains,

@@ -1,4 +1,4 @@
-"""Tests of the continuum route of stress transmission (granstress.continuum).
+"""Tests of the continuum route of stress transmission (granstress.transmission.continuum).
 
 The point-load predictions are checked against force balance, against the Fourier
 route (an independent solution of the same continuum problem) and against a small

@@ -1,22 +1,18 @@
-"""Tests of the depth dispersion of periodic arrays (granstress.dispersion)."""
+"""Tests of the depth dispersion of periodic arrays (granstress.transmission.dispersion)."""
 
 from __future__ import annotations
 
 import json
 
-import matplotlib
+import numpy as np
+import pytest
+from arrays import TRI_A, honeycomb, load_example, triangular
 
-matplotlib.use("Agg")
-
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from arrays import TRI_A, honeycomb, load_example, triangular  # noqa: E402
-
-from granstress.core.errors import InputError  # noqa: E402
-from granstress.model.array import ArrayBuilder, PeriodicArray  # noqa: E402
-from granstress.periodic.analysis import analyze  # noqa: E402
-from granstress.periodic.equilibrium import EquilibriumOperator  # noqa: E402
-from granstress.transmission.dispersion import (  # noqa: E402
+from granstress.core.errors import InputError
+from granstress.model.array import ArrayBuilder, PeriodicArray
+from granstress.periodic.analysis import analyze
+from granstress.periodic.equilibrium import EquilibriumOperator
+from granstress.transmission.dispersion import (
     GROWING,
     PROPAGATING,
     BlochPencil,
@@ -202,19 +198,9 @@ def test_cubic_3d_single_straight_chain_mode():
     np.testing.assert_allclose(D.kz, 0.0, atol=1e-12)
 
 
-def test_plot_and_dict():
-    import matplotlib.pyplot as plt
-
+def test_to_dict():
     a = honeycomb((0.02, 0.0))
     D = dispersion(a, brillouin_zone(a, 9, (1, 1)), (1, 1))
-    ax_re, ax_im = D.plot()
-    assert ax_re.get_ylabel() == "Re k_z" and "Im k_z" in ax_im.get_ylabel()
-    assert ax_re.get_xlabel().startswith("q")
-    styles = {ln.get_linestyle() for ln in ax_re.get_lines()}
-    assert len(styles) > 1
-    fig, ax = plt.subplots()
-    D.plot(ax)
-    plt.close("all")
     d = D.to_dict()
     json.dumps(d)
     assert d["crossing_unknowns"] == 4 and d["well_posed"] is False

@@ -13,8 +13,9 @@ from granstress.model.generators import generate
 from granstress.model.io import dumps_array
 from granstress.periodic.analysis import analyze
 from granstress.transmission.continuum import predicted_rays_3d, uniaxial_ray_directions
+from granstress.transmission.rays import Ray
 from granstress.transmission.slab import build_slab
-from granstress.transmission.solve import fourier_layers, solve
+from granstress.transmission.solvers import fourier_layers, solve
 
 LAYERS_111 = ((1, -1, 0), (0, 1, -1))
 
@@ -25,8 +26,8 @@ def angle_between(u, v) -> float:
     return float(np.degrees(np.arccos(np.clip(u @ v, -1.0, 1.0))))
 
 
-def nearest(rays: list[dict], t: np.ndarray) -> dict:
-    return min(rays, key=lambda r: angle_between(r["direction"], t))
+def nearest(rays: list[Ray], t: np.ndarray) -> Ray:
+    return min(rays, key=lambda r: angle_between(r.direction, t))
 
 
 def check_rays(resp, expected: np.ndarray, shares: np.ndarray, tol_deg: float = 0.1) -> None:
@@ -37,13 +38,13 @@ def check_rays(resp, expected: np.ndarray, shares: np.ndarray, tol_deg: float = 
     assert len(pred) == len(expected), resp.predicted_rays_note
     for t, sh in zip(expected, shares, strict=True):
         m, p = nearest(rays, t), nearest(pred, t)
-        assert angle_between(m["direction"], t) < tol_deg
-        assert angle_between(p["direction"], t) < 1e-9
-        assert abs(m["share"] - sh) < 1e-3 and abs(p["share"] - sh) < 1e-12
-        assert abs(m["share"] - p["share"]) < 1e-3
-        assert abs(abs(np.dot(m["force_direction"], t)) - 1.0) < 1e-9
-        assert np.dot(m["force_direction"], t) * np.sign(sh) > 0  # compression along t
-    assert abs(sum(r["share"] for r in rays) - 1.0) < 1e-9
+        assert angle_between(m.direction, t) < tol_deg
+        assert angle_between(p.direction, t) < 1e-9
+        assert abs(m.share - sh) < 1e-3 and abs(p.share - sh) < 1e-12
+        assert abs(m.share - p.share) < 1e-3
+        assert abs(abs(np.dot(m.force_direction, t)) - 1.0) < 1e-9
+        assert np.dot(m.force_direction, t) * np.sign(sh) > 0  # compression along t
+    assert abs(sum(r.share for r in rays) - 1.0) < 1e-9
 
 
 def into(slab, vectors: np.ndarray) -> np.ndarray:
@@ -60,16 +61,16 @@ def shares_by_force_balance(slab, t: np.ndarray, F: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------- simple cubic
 def test_cubic_111_three_rays_along_the_cube_axes():
     s = build_slab(generate("cubic"), 30, 30, layer=LAYERS_111)
-    r = s.solve()
+    r = solve(s)
     assert r.residual < 1e-13
     assert np.allclose(s.up, np.ones(3) / np.sqrt(3))
     t = into(s, np.eye(3))
     check_rays(r, t, np.full(3, 1.0 / 3.0))
     meas = r.ray_measurement
-    assert meas["cuts_used"] >= 10 and "note" not in meas
+    assert meas.cuts_used >= 10 and meas.note is None
     for m in r.rays:
-        assert m["fit_rms"] < 1e-9 and m["offset"] < 1e-9
-        assert m["polar_deg"] == pytest.approx(np.degrees(np.arccos(1 / np.sqrt(3))), abs=0.1)
+        assert m.fit_rms < 1e-9 and m.offset < 1e-9
+        assert m.polar_deg == pytest.approx(np.degrees(np.arccos(1 / np.sqrt(3))), abs=0.1)
     assert r.predicted_rays_note is None
     d = r.to_dict()
     assert len(d["rays"]) == 3 and len(d["predicted_rays"]) == 3
@@ -80,7 +81,7 @@ def test_cubic_001_single_ray_straight_down():
     """Layers along (001): the x and y chains lie in the layers (least-squares forces);
     a vertical load goes straight down one chain."""
     s = build_slab(generate("cubic"), 12, 10)
-    r = s.solve(singular="lstsq")
+    r = solve(s, singular="lstsq")
     assert r.residual < 1e-12
     check_rays(r, np.array([-s.up]), np.array([1.0]), tol_deg=1e-6)
     pred = predicted_rays_3d(analyze(s.array), s.layer_vectors)
@@ -103,15 +104,15 @@ def test_cubic_oblique_load_tension_ray_and_superposition():
     for ti in t:
 
         def amp(resp, F, ti=ti):
-            return nearest(resp.rays, ti)["share"] * (F @ down) / (ti @ down)
+            return nearest(resp.rays, ti).share * (F @ down) / (ti @ down)
 
         a1 = amp(r1, -s.up)
         a2 = amp(r2, F2)
         a12 = amp(r12, -s.up + 2.0 * F2)
         assert a12 == pytest.approx(a1 + 2.0 * a2, abs=1e-9)
     # two point loads at different cells: not a single point load, no rays
-    r3 = s.solve(l1 + s.point_load(cell=(3, 4)))
-    assert r3.rays == [] and "single point load" in r3.ray_measurement["note"]
+    r3 = solve(s, l1 + s.point_load(cell=(3, 4)))
+    assert r3.rays == [] and "single point load" in r3.ray_measurement.note
     assert r3.predicted_rays == []
 
 
@@ -121,7 +122,7 @@ def test_sheared_cubic_rays_along_the_lattice_vectors():
     assert analyze(arr).class_ == "GL"
     s = build_slab(arr, 30, 30, layer=LAYERS_111)
     assert fourier_layers(s).conditioning["transfer_radius"] == pytest.approx(1.0, abs=1e-9)
-    r = s.solve()
+    r = solve(s)
     assert r.residual < 1e-13
     t = into(s, arr.lattice)
     sh = shares_by_force_balance(s, t, -s.up)
@@ -134,15 +135,15 @@ def test_sheared_cubic_rays_along_the_lattice_vectors():
 
 # ---------------------------------------------------------------- no rays
 def test_narrow_slab_and_cone_notes():
-    r = build_slab(generate("cubic"), 4, 10, layer=LAYERS_111).solve()
-    assert r.rays == [] and "widen the slab" in r.ray_measurement["note"]
+    r = solve(build_slab(generate("cubic"), 4, 10, layer=LAYERS_111))
+    assert r.rays == [] and "widen the slab" in r.ray_measurement.note
     an = analyze(generate("fcc"))
     with pytest.raises(AnalysisError, match="cone"):
         predicted_rays_3d(an, np.eye(3)[:2])
     s = build_slab(generate("fcc"), 6, 3)
-    rf = s.solve(singular="lstsq")
+    rf = solve(s, singular="lstsq")
     assert rf.predicted_rays == [] and "cone" in rf.predicted_rays_note
-    assert isinstance(rf.ray_measurement["rays"], list)
+    assert isinstance(rf.ray_measurement.rays, list)
 
 
 # ---------------------------------------------------------------- command line

@@ -3,24 +3,46 @@
 The Bloch modes of a 2D periodic array along the depth of a slab cut with the given
 layer vector: for every wavenumber q along the layers, the roots k_z of
 det E(q, k_z) = 0, classified as propagating, decaying or growing with depth
-(:mod:`granstress.dispersion`). It tells, before solving any slab, whether a
+(:mod:`granstress.transmission.dispersion`). It tells, before solving any slab, whether a
 top-loaded slab is stable, and which rays its small-q branches carry.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from typing import Any
 
 import numpy as np
 
-from granstress.core.errors import InputError
+from granstress.core.errors import AnalysisError, InputError
+from granstress.core.serialize import dumps
+from granstress.model.array import PeriodicArray
+from granstress.model.io import load_array
+from granstress.plot.modes import plot_modes
+from granstress.transmission.dispersion import (
+    Dispersion,
+    brillouin_zone,
+    dispersion,
+    small_q_rays,
+    warnings,
+)
+from granstress.transmission.stability import layer_verdict
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add the ``modes`` sub-command."""
+    """Add the ``modes`` sub-command.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The object returned by ``ArgumentParser.add_subparsers``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The new sub-parser.
+    """
     p = subparsers.add_parser(
         "modes",
         help="Bloch modes along the depth of a slab (dispersion): stable or growing",
@@ -51,33 +73,16 @@ def _int(value: str, field: str, low: int) -> int:
     return v
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run ``granstress modes``."""
-    from granstress.core.errors import AnalysisError
-    from granstress.model.io import load_array
-    from granstress.transmission.dispersion import (
-        brillouin_zone,
-        dispersion,
-        small_q_rays,
-        warnings,
-    )
-
-    layer = tuple(_int(v, "layer", -(10**6)) for v in args.layer)
-    n = _int(args.samples, "samples", 3)
-    depth = _int(args.depth, "depth", 1)
-    array = load_array(args.file)
-    if array.dimension != 2:
-        raise InputError("file", "granstress modes samples 2D arrays (3D: use the library)")
-    if np.gcd(*layer) != 1:
-        raise InputError("layer", f"gcd(I, J) must be 1, got {layer}")
-    disp = dispersion(array, brillouin_zone(array, n, layer), layer)
+def _report(
+    array: PeriodicArray, disp: Dispersion, layer: tuple[int, int], depth: int
+) -> dict[str, Any]:
+    """The machine-readable report of ``granstress modes``."""
     try:
         sq = small_q_rays(array, layer)
         rays = [np.asarray(t).tolist() for t in sq["rays"]]
     except AnalysisError as exc:
         rays = []
         sq = {"note": str(exc)}
-    notes = warnings(disp, depth)
     counts = disp.counts()
     growing = sum(c["growing"] > 0 for c in counts)
     report: dict[str, Any] = {
@@ -89,37 +94,63 @@ def run(args: argparse.Namespace) -> int:
         "max_growth_per_layer": float(np.nanmax(np.abs(disp.lam), initial=1.0)),
         "growth_over_depth": float(np.max(disp.growth_factor(depth))),
         "small_q_rays": rays,
-        "warnings": notes,
+        "warnings": warnings(disp, depth),
         "dispersion": disp.to_dict(),
     }
     if "note" in sq:
         report["small_q_note"] = sq["note"]
+    report["layer_block"] = layer_verdict(array, disp, layer).to_dict()
+    return report
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``granstress modes``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (see :func:`register`).
+
+    Returns
+    -------
+    int
+        0 on success (errors are raised as GranstressError).
+    """
+    layer = tuple(_int(v, "layer", -(10**6)) for v in args.layer)
+    n = _int(args.samples, "samples", 3)
+    depth = _int(args.depth, "depth", 1)
+    array = load_array(args.file)
+    if array.dimension != 2:
+        raise InputError("file", "granstress modes samples 2D arrays (3D: use the library)")
+    if np.gcd(*layer) != 1:
+        raise InputError("layer", f"gcd(I, J) must be 1, got {layer}")
+    disp = dispersion(array, brillouin_zone(array, n, layer), layer)
+    report = _report(array, disp, layer, depth)
     if args.plot:
         _plot(disp, args.plot, array.description or args.file, layer)
-    if args.json:
-        text = json.dumps(report, indent=2, allow_nan=False, default=_plain) + "\n"
-    else:
-        text = _summary(report)
-    sys.stdout.write(text)
+    sys.stdout.write(dumps(report) if args.json else _summary(report))
     return 0
 
 
-def _plain(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(type(obj).__name__)
+def _stability_line(r: dict) -> str:
+    if not r["well_posed"]:
+        return (
+            f"unstable: modes grow with depth at {r['wavenumbers_with_growing_modes']} "
+            f"sampled wavenumbers (up to x{r['max_growth_per_layer']:.3g} per layer, "
+            f"x{r['growth_over_depth']:.3g} over {r['depth']} layers)"
+        )
+    if r["layer_block"]["singular_at_zero"]:
+        return (
+            "stable in depth: no mode grows with depth; but the layer block is singular "
+            "at q = 0, so a slab cut along these layers has no unique forces"
+        )
+    return "stable: no mode grows with depth"
 
 
 def _summary(r: dict) -> str:
     lines = [
         f"slab layers along {r['layer']}: {r['modes']} depth modes per wavenumber",
-        "stable: no mode grows with depth"
-        if r["well_posed"]
-        else f"unstable: modes grow with depth at {r['wavenumbers_with_growing_modes']} "
-        f"sampled wavenumbers (up to x{r['max_growth_per_layer']:.3g} per layer, "
-        f"x{r['growth_over_depth']:.3g} over {r['depth']} layers)",
+        _stability_line(r),
     ]
     if r["small_q_rays"]:
         lines.append("rays of the small-q branches (into the slab):")
@@ -130,22 +161,19 @@ def _summary(r: dict) -> str:
         lines.append(f"no small-q rays: {r['small_q_note']}")
     for w in r["warnings"]:
         lines.append(f"warning: {w}")
+    reason = r["layer_block"]["singular_reason"]
+    if reason:
+        lines.append(
+            f"note: {reason}. granstress respond refuses these layers: "
+            "--layer auto picks a layer vector that avoids it; "
+            "--least-squares gives the least-squares forces"
+        )
     return "\n".join(lines) + "\n"
 
 
-def _plot(disp: Any, path: str, title: str, layer: tuple) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharex=True)
+def _plot(disp: Dispersion, path: str, title: str, layer: tuple) -> None:
+    ax_re, _ = plot_modes(disp, title=f"{title} (layer {layer[0]} {layer[1]})")
     try:
-        disp.plot(axes)
-        fig.suptitle(f"{title[:70]} (layer {layer[0]} {layer[1]})", fontsize=9)
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
+        ax_re.figure.savefig(path, dpi=120)
     except OSError as exc:
         raise InputError("plot", f"cannot write {path!r}: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)

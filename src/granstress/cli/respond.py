@@ -19,17 +19,19 @@ error only when it is a terminal.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
 from typing import Any
 
-import numpy as np
-
 from granstress.core.errors import GranstressError, InputError, SingularSystemError
-
-LOADS = ("point", "distributed", "gravity")
+from granstress.core.serialize import dumps
+from granstress.model.array import PeriodicArray
+from granstress.model.io import load_array
+from granstress.plot.network import plot_network
+from granstress.transmission import Response, SlabResponse, StreamResponse, respond
+from granstress.transmission.facade import LOADS
+from granstress.transmission.solvers import METHODS
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -54,6 +56,17 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "predicted by the continuum theory.",
     )
     p.add_argument("file", metavar="FILE", help="array file (JSON or TOML); '-' reads stdin")
+    _add_slab_options(p)
+    _add_load_options(p)
+    _add_solver_options(p)
+    p.add_argument("--plot", metavar="PNG", help="write the force-network figure")
+    p.add_argument("--json", action="store_true", help="print the machine-readable report")
+    p.set_defaults(func=run)
+    return p
+
+
+def _add_slab_options(p: argparse.ArgumentParser) -> None:
+    """Size, layer vector and boundaries of the slab."""
     p.add_argument(
         "--width",
         required=True,
@@ -70,6 +83,22 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "3D two vectors 'I J K I2 J2 K2' (default 1 0 0 0 1 0); 2D 'auto' picks the "
         "layer vector (|I|, |J| <= 3) whose slab has no mode growing with depth",
     )
+    p.add_argument(
+        "--sides",
+        choices=("periodic", "walls", "free"),
+        default="periodic",
+        help="lateral boundaries (walls and free: 2D)",
+    )
+    p.add_argument(
+        "--floor",
+        choices=("rough", "smooth"),
+        default="rough",
+        help="support contacts as in the array (rough) or frictionless",
+    )
+
+
+def _add_load_options(p: argparse.ArgumentParser) -> None:
+    """Kind, force and place of the load."""
     p.add_argument(
         "--load",
         choices=LOADS,
@@ -101,21 +130,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         metavar="G",
         help="grain of the cell (name or index) taking the point force (default 0)",
     )
-    p.add_argument(
-        "--sides",
-        choices=("periodic", "walls", "free"),
-        default="periodic",
-        help="lateral boundaries (walls and free: 2D)",
-    )
-    p.add_argument(
-        "--floor",
-        choices=("rough", "smooth"),
-        default="rough",
-        help="support contacts as in the array (rough) or frictionless",
-    )
+
+
+def _add_solver_options(p: argparse.ArgumentParser) -> None:
+    """Solver, singular systems and streaming."""
     p.add_argument(
         "--method",
-        choices=("auto", "fft", "splu", "spsolve"),
+        choices=METHODS,
         default="auto",
         help="solver (auto: fft for periodic sides, else splu)",
     )
@@ -132,10 +153,6 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument(
         "--depths", nargs="+", metavar="T", help="layers whose transmitted profile --stream keeps"
     )
-    p.add_argument("--plot", metavar="PNG", help="write the force-network figure")
-    p.add_argument("--json", action="store_true", help="print the machine-readable report")
-    p.set_defaults(func=run)
-    return p
 
 
 # ---------------------------------------------------------------------- parsing
@@ -165,7 +182,7 @@ def _floats(values: list[str] | None, field: str) -> list[float] | None:
     return _numbers(values, field, integer=False)
 
 
-def _layer(values: list[int] | None, d: int):
+def _layer(values: list[int] | None, d: int) -> tuple | None:
     if values is None:
         return None
     if d == 2:
@@ -222,6 +239,81 @@ class _Progress:
 
 
 # ---------------------------------------------------------------------- run
+def _check_options(args: argparse.Namespace) -> None:
+    """Combinations of options that make no sense, refused before reading the file."""
+    if args.plot and args.stream:
+        raise InputError("plot", "the figure needs the whole solution: drop --stream")
+    if args.depths and not args.stream:
+        raise InputError("depths", "only with --stream")
+    if args.load != "point" and (args.at or args.at_layer != "0" or args.grain != "0"):
+        raise InputError("at", "--at, --at-layer and --grain apply to a point load only")
+    if args.stream and args.sides != "periodic":
+        raise InputError("stream", "streaming needs periodic sides")
+
+
+def _grain(value: str, array: PeriodicArray) -> int | str:
+    try:
+        return int(value)
+    except ValueError:
+        if value not in array.names:
+            raise InputError("grain", f"unknown grain {value!r}") from None
+        return value
+
+
+def _parse(args: argparse.Namespace) -> dict[str, Any]:
+    """The numeric option values, checked in the order of the options."""
+    auto_layer = args.layer == ["auto"]
+    return {
+        "width": _ints(args.width, "width"),
+        "depth": _ints([args.depth], "depth")[0],
+        "auto_layer": auto_layer,
+        "layer": None if auto_layer else _ints(args.layer, "layer"),
+        "force": _floats(args.force, "force"),
+        "at": _ints(args.at, "at"),
+        "at_layer": _ints([args.at_layer], "at-layer")[0],
+        "depths": _ints(args.depths, "depths"),
+    }
+
+
+def _respond(
+    args: argparse.Namespace, o: dict[str, Any], array: PeriodicArray, prog: _Progress
+) -> Response:
+    """Call :func:`granstress.transmission.respond` with the parsed options."""
+    d = array.dimension
+    width = o["width"]
+    if len(width) not in (1, d - 1):
+        what = "one number" if d == 2 else "one or two numbers"
+        raise InputError("width", f"a {d}D slab takes {what}")
+    auto_layer = o["auto_layer"]
+    force = o["force"]
+    if args.load == "gravity" and force is not None and len(force) == 1:
+        force = force[0]
+    try:
+        return respond(
+            array,
+            width if len(width) > 1 else width[0],
+            o["depth"],
+            layer="auto" if auto_layer else _layer(o["layer"], d),
+            sides=args.sides,
+            floor=args.floor,
+            load=args.load,
+            force=force,
+            at=o["at"],
+            at_layer=o["at_layer"],
+            grain=_grain(args.grain, array) if args.load == "point" else 0,
+            method=args.method,
+            singular="lstsq" if args.least_squares else "raise",
+            stream_depths=args.stream,
+            depths=o["depths"],
+            progress=prog,
+        )
+    except SingularSystemError as exc:
+        hint = "" if auto_layer else " --layer auto picks a layer vector that avoids it;"
+        raise SingularSystemError(
+            f"{exc} (on the command line:{hint} --least-squares gives the least-squares forces)"
+        ) from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``granstress respond``.
 
@@ -236,207 +328,35 @@ def run(args: argparse.Namespace) -> int:
         0 on success (errors are raised as GranstressError).
     """
     t_start = time.perf_counter()
-    from granstress.model.io import load_array
-    from granstress.transmission.slab import build_slab
-
-    timings: dict[str, float] = {}
-    width = _ints(args.width, "width")
-    depth = _ints([args.depth], "depth")[0]
-    auto_layer = args.layer == ["auto"]
-    layer_v = None if auto_layer else _ints(args.layer, "layer")
-    force = _floats(args.force, "force")
-    at = _ints(args.at, "at")
-    at_layer = _ints([args.at_layer], "at-layer")[0]
-    depths = _ints(args.depths, "depths")
-    if args.plot and args.stream:
-        raise InputError("plot", "the figure needs the whole solution: drop --stream")
-    if args.depths and not args.stream:
-        raise InputError("depths", "only with --stream")
-    if args.load != "point" and (args.at or args.at_layer != "0" or args.grain != "0"):
-        raise InputError("at", "--at, --at-layer and --grain apply to a point load only")
-    if args.stream and args.sides != "periodic":
-        raise InputError("stream", "streaming needs periodic sides")
+    opts = _parse(args)
+    _check_options(args)
     t0 = time.perf_counter()
     array = load_array(args.file)
-    timings["read"] = time.perf_counter() - t0
-    d = array.dimension
-    if len(width) not in (1, d - 1):
-        what = "one number" if d == 2 else "one or two numbers"
-        raise InputError("width", f"a {d}D slab takes {what}")
-    layer_choice = None
-    if auto_layer:
-        from granstress.transmission.solve import stable_layer
-
-        t0 = time.perf_counter()
-        layer_choice = stable_layer(array)
-        layer_v = list(layer_choice.layer)
-        timings["choose_layer"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    slab = build_slab(
-        array,
-        width if len(width) > 1 else width[0],
-        depth,
-        layer=_layer(layer_v, d),
-        sides=args.sides,
-        floor=args.floor,
-    )
-    if args.load == "point":
-        grain: int | str = args.grain
-        try:
-            grain = int(grain)
-        except ValueError:
-            if grain not in array.names:
-                raise InputError("grain", f"unknown grain {grain!r}") from None
-        load = slab.point_load(force=force, cell=at, layer=at_layer, grain=grain)
-    elif args.load == "distributed":
-        load = slab.distributed_load(force)
-    else:
-        load = slab.gravity(force if force is None or len(force) != 1 else force[0])
-    timings["build"] = time.perf_counter() - t0
-    singular = "lstsq" if args.least_squares else "raise"
-    t0 = time.perf_counter()
+    t_read = time.perf_counter() - t0
     with _Progress() as prog:
-        prog.status("solving")
-        try:
-            if args.stream:
-                resp = slab.stream(load, depths=depths, singular=singular, progress=prog)
-            else:
-                resp = slab.solve(load, method=args.method, singular=singular, progress=prog)
-        except SingularSystemError as exc:
-            hint = "" if auto_layer else " --layer auto picks a layer vector that avoids it;"
-            raise SingularSystemError(
-                f"{exc} (on the command line:{hint} --least-squares gives the least-squares forces)"
-            ) from None
-        timings["solve"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        prog.status("measuring rays")
-        report = resp.to_dict()
-        timings["measure"] = time.perf_counter() - t0
+        resp = _respond(args, opts, array, prog)
+        resp.timings = {"read": t_read, **resp.timings}
         if args.plot:
             prog.status("drawing")
             t0 = time.perf_counter()
-            _plot(resp, args.plot)
-            timings["plot"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    notes = _mode_warnings(array, depth, layer_v, report.get("conditioning") or {})
-    timings["dispersion"] = time.perf_counter() - t0
-    law, law_notes = _law(array, report.get("predicted_rays") or [])
-    report["law"] = law
-    notes = law_notes + notes
-    report["warnings"] = notes
-    if layer_choice is not None:
-        report["layer_choice"] = {
-            "layer": list(layer_choice.layer),
-            "transfer_radius": layer_choice.transfer_radius,
-            "stable": layer_choice.stable,
-            "candidates": layer_choice.candidates,
-        }
-    timings["total"] = time.perf_counter() - t_start
-    report["timings"] = {**report["timings"], **timings}
-    if args.json:
-        text = json.dumps(_clean(report), indent=2) + "\n"
-    else:
-        text = summary(report)
-    sys.stdout.write(text)
+            _plot(resp.response, args.plot)
+            resp.timings["plot"] = time.perf_counter() - t0
+    resp.timings["total"] = time.perf_counter() - t_start
+    sys.stdout.write(dumps(resp) if args.json else summary(resp.to_dict()))
     sys.stdout.flush()
-    for line in notes:
+    for line in resp.warnings:
         print(f"granstress: warning: {line}", file=sys.stderr)
     return 0
 
 
-def _law(array: Any, predicted: list[dict]) -> tuple[dict, list[str]]:
-    """The constitutive law of the array as the continuum route sees it, and plain
-    warnings when it cannot give rays: not statically determinate, elliptic, or
-    fragile (a predicted ray in tension)."""
-    from granstress.periodic.analysis import analyze
-
-    an = analyze(array)
-    ch = an.characteristics
-    law: dict[str, Any] = {"class": an.class_}
-    notes: list[str] = []
-    if an.class_ in ("hyperstatic", "hypostatic"):
-        notes.append(
-            f"the array is {an.class_}: statics alone gives no constitutive law, so no "
-            "rays are predicted"
-        )
-    if ch is not None:
-        law["hyperbolic"] = bool(ch.hyperbolic)
-        law["complex_characteristics"] = int(ch.complex_roots)
-        if ch.complex_roots:
-            notes.append(
-                "the constitutive law is elliptic (complex characteristics): a load "
-                "spreads instead of travelling along rays, and a top-loaded slab amplifies "
-                "short wavelengths with depth"
-            )
-    law["fragile"] = any(bool(r.get("tension")) for r in predicted)
-    if law["fragile"]:
-        notes.append(
-            "a predicted ray carries tension under this load: the array is fragile "
-            "(rigid grains cannot hold this load with compressive contacts only)"
-        )
-    return law, notes
-
-
-#: Warn when some slab mode grows by more than this factor over the depth.
-GROWTH_WARNING = 1e3
-
-
-def _mode_warnings(array: Any, depth: int, layer_v: list[int], conditioning: dict) -> list[str]:
-    """Warnings from the Bloch dispersion along the depth (2D): growing modes that
-    dominate a slab of this depth, or layers that are singular on their own.
-
-    When the solver measured the layer transfer of every wavenumber of the slab
-    (``amplification`` in its conditioning) and it stays below ``GROWTH_WARNING``,
-    nothing can dominate and the dispersion is not sampled.
-    """
-    if array.dimension != 2:
-        return []
-    amp = conditioning.get("amplification")
-    if amp is not None and np.isfinite(amp) and amp < GROWTH_WARNING:
-        return []
-    from granstress.transmission.dispersion import warnings as mode_warnings
-
-    layer = tuple(layer_v) if layer_v else (1, 0)
-    try:
-        return list(mode_warnings(array, depth, threshold=GROWTH_WARNING, layer=layer))
-    except GranstressError as exc:
-        return [f"the dispersion along the depth could not be computed: {exc}"]
-
-
-def _plot(resp: Any, path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from granstress.transmission.response import plot_network
-
+def _plot(resp: SlabResponse | StreamResponse, path: str) -> None:
     if resp.slab.dimension != 2:
         raise InputError("plot", "the force-network figure is drawn for 2D slabs")
+    ax = plot_network(resp)
     try:
-        fig = plot_network(resp)
-        fig.savefig(path, dpi=120)
+        ax.figure.savefig(path, dpi=120)
     except OSError as exc:
         raise InputError("plot", f"cannot write {path!r}: {exc.strerror or exc}") from None
-    finally:
-        plt.close("all")
-
-
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    return obj
 
 
 def _vec(v: Any) -> str:

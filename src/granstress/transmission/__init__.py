@@ -1,5 +1,35 @@
-"""Transmission layer: finite slabs, their solvers, responses, continuum and dispersion."""
+"""Transmission layer: finite slabs, their loads, solvers, responses and rays, the
+continuum point-load solution and the dispersion along the depth.
 
+Modules, each importing only the ones before it: :mod:`.loads` -> :mod:`.slab` ->
+:mod:`.dispersion` -> :mod:`.continuum` -> :mod:`.rays` -> :mod:`.results` ->
+:mod:`.solvers` (one module per backend) -> :mod:`.stability` -> :mod:`.facade`.
+"""
+
+from granstress.transmission.facade import Law, Response, respond
+from granstress.transmission.loads import Load, PointForce, UniformForce
+from granstress.transmission.rays import Ray, RayMeasurement
+from granstress.transmission.results import CutProfile, SlabResponse, StreamResponse
 from granstress.transmission.slab import Slab, build_slab
+from granstress.transmission.solvers import solve, stream
+from granstress.transmission.stability import LayerChoice, stable_layer
 
-__all__ = ["Slab", "build_slab"]
+__all__ = [
+    "CutProfile",
+    "LayerChoice",
+    "Law",
+    "Load",
+    "PointForce",
+    "Ray",
+    "RayMeasurement",
+    "Response",
+    "Slab",
+    "SlabResponse",
+    "StreamResponse",
+    "UniformForce",
+    "build_slab",
+    "respond",
+    "solve",
+    "stable_layer",
+    "stream",
+]

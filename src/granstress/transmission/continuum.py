@@ -1,6 +1,6 @@
 """Continuum route of stress transmission: point loads on a slab cut from an array.
 
-The macroscopic law of a periodic array (:class:`~granstress.analysis.PeriodicAnalysis`)
+The macroscopic law of a periodic array (:class:`~granstress.periodic.analysis.PeriodicAnalysis`)
 is force balance plus the constitutive equations
 
     div sigma + f = 0,      N_j : sigma = 0,      sum_b d_b (T_jb : sigma) = s_j,

@@ -37,7 +37,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import product
-from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -449,73 +448,6 @@ class Dispersion:
             "well_posed": self.well_posed,
             "tol": self.tol,
         }
-
-    def plot(self, ax: Any = None) -> tuple:
-        """Draw Re k_z and Im k_z against q (2D arrays; q component 0 in 3D).
-
-        Parameters
-        ----------
-        ax : matplotlib Axes or pair of Axes, optional
-            A pair gets Re k_z and Im k_z in separate panels; a single Axes gets
-            both (Re solid, Im dashed). A new figure with two panels is made when
-            omitted.
-
-        Returns
-        -------
-        tuple of Axes
-            The axes drawn on.
-        """
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharex=True)
-            ax_re, ax_im = axes
-        elif isinstance(ax, (list, tuple, np.ndarray)):
-            ax_re, ax_im = ax[0], ax[1]
-        else:
-            ax_re = ax_im = ax
-        single = ax_re is ax_im
-        qx = self.q if self.q.ndim == 1 else self.q[:, 0]
-        styles = ["-", "--", ":", "-."]
-        markers = ["o", "s", "^", "v", "D", "x", "+", "*"]
-        greys = ["0.0", "0.35", "0.6"]
-        m = self.lam.shape[1]
-        for j in range(m):
-            z = self.kz[:, j]
-            ls = styles[j % len(styles)]
-            mk = markers[j % len(markers)]
-            col = greys[j % len(greys)]
-            every = max(1, len(qx) // 12)
-            ax_re.plot(
-                qx,
-                z.real,
-                linestyle=ls,
-                marker=mk,
-                markevery=every,
-                color=col,
-                markersize=4,
-                label=f"mode {j + 1}",
-            )
-            ax_im.plot(
-                qx,
-                z.imag,
-                linestyle="--" if single else ls,
-                marker=mk,
-                markevery=every,
-                color=col,
-                markersize=4,
-                label=None if single else f"mode {j + 1}",
-            )
-        ax_re.set_xlabel("q (along the layers)")
-        ax_im.set_xlabel("q (along the layers)")
-        if single:
-            ax_re.set_ylabel("Re k_z (solid), Im k_z (dashed)")
-        else:
-            ax_re.set_ylabel("Re k_z")
-            ax_im.set_ylabel("Im k_z  (< 0: grows with depth)")
-            ax_im.axhline(0.0, color="0.5", linewidth=0.8)
-        ax_re.legend(fontsize="small")
-        return (ax_re, ax_im)
 
 
 def _track(prev: np.ndarray, new: np.ndarray) -> np.ndarray:

@@ -34,14 +34,14 @@ exactly ``W H`` times the per-cell counts: unknowns = equations.
 
 Column order inside a layer: owner cell (row-major over the lateral cells), then the
 owner cell's contact unknowns in the order of the periodic array. Row order: cell, then
-the cell's balance equations (see :mod:`granstress.equilibrium`). The global order is
+the cell's balance equations (see :mod:`granstress.periodic.equilibrium`). The global order is
 layer-major from the top.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -51,6 +51,7 @@ from granstress.core.errors import InputError
 from granstress.core.linalg import ext_gcd
 from granstress.model.array import PeriodicArray
 from granstress.periodic.equilibrium import EquilibriumOperator
+from granstress.transmission.loads import Load, PointForce, UniformForce
 
 SIDES = ("periodic", "walls", "free")
 FLOORS = ("rough", "smooth")
@@ -129,138 +130,6 @@ def layer_basis(array: PeriodicArray, layer: Sequence | None = None) -> np.ndarr
     coef, *_ = np.linalg.lstsq(P.T, U[2] @ lat, rcond=None)
     U[2] -= np.rint(coef).astype(np.int64) @ V
     return U
-
-
-# ------------------------------------------------------------------ loads
-@dataclass(frozen=True)
-class PointForce:
-    """One external force (and optional torque) on one grain of the slab.
-
-    Attributes
-    ----------
-    force : tuple of float
-        The force vector (d components).
-    cell : tuple of int
-        Lateral cell index (one index in 2D, two in 3D).
-    layer : int
-        Layer counted from the top (0 = top layer).
-    grain : int
-        Grain index in the cell.
-    torque : tuple of float or None
-        Optional external torque ((d^2-d)/2 components).
-    """
-
-    force: tuple[float, ...]
-    cell: tuple[int, ...]
-    layer: int = 0
-    grain: int = 0
-    torque: tuple[float, ...] | None = None
-
-
-@dataclass(frozen=True)
-class UniformForce:
-    """The same force on one grain of every cell of some layers.
-
-    Attributes
-    ----------
-    force : tuple of float
-        Force on each loaded grain.
-    grains : tuple of int
-        Grain indices loaded in every cell.
-    layers : tuple of int or None
-        Layers (from the top) loaded; ``None`` means every layer.
-    """
-
-    force: tuple[float, ...]
-    grains: tuple[int, ...]
-    layers: tuple[int, ...] | None = None
-
-
-@dataclass(frozen=True)
-class Load:
-    """An external load on a slab: a sum of point and uniform terms.
-
-    Loads add (``a + b``) and scale (``2.0 * a``); the response is linear in the load.
-    Build them with :meth:`Slab.point_load`, :meth:`Slab.distributed_load`,
-    :meth:`Slab.gravity` or directly from :class:`PointForce` / :class:`UniformForce`.
-
-    Attributes
-    ----------
-    points : tuple of PointForce
-    uniform : tuple of UniformForce
-    kind : str
-        ``"point"``, ``"points"``, ``"distributed"``, ``"gravity"`` or ``"mixed"``.
-    """
-
-    points: tuple[PointForce, ...] = ()
-    uniform: tuple[UniformForce, ...] = ()
-    kind: str = "point"
-
-    def __add__(self, other: Load) -> Load:
-        if not isinstance(other, Load):
-            return NotImplemented
-        kind = self.kind if self.kind == other.kind else "mixed"
-        if kind == "point":
-            kind = "points"
-        return Load(self.points + other.points, self.uniform + other.uniform, kind)
-
-    def __mul__(self, c: float) -> Load:
-        c = float(c)
-        pts = tuple(
-            PointForce(
-                tuple(c * v for v in p.force),
-                p.cell,
-                p.layer,
-                p.grain,
-                None if p.torque is None else tuple(c * v for v in p.torque),
-            )
-            for p in self.points
-        )
-        uni = tuple(
-            UniformForce(tuple(c * v for v in u.force), u.grains, u.layers) for u in self.uniform
-        )
-        return Load(pts, uni, self.kind)
-
-    __rmul__ = __mul__
-
-    def __neg__(self) -> Load:
-        return self * -1.0
-
-    def __sub__(self, other: Load) -> Load:
-        if not isinstance(other, Load):
-            return NotImplemented
-        return self + (-other)
-
-    @property
-    def single_point(self) -> PointForce | None:
-        """The point force when the load is exactly one point force, else ``None``."""
-        if len(self.points) == 1 and not self.uniform:
-            return self.points[0]
-        return None
-
-    def to_dict(self) -> dict:
-        """JSON-ready description."""
-        return {
-            "kind": self.kind,
-            "points": [
-                {
-                    "force": list(p.force),
-                    "cell": list(p.cell),
-                    "layer": p.layer,
-                    "grain": p.grain,
-                    **({"torque": list(p.torque)} if p.torque else {}),
-                }
-                for p in self.points
-            ],
-            "uniform": [
-                {
-                    "force": list(u.force),
-                    "grains": list(u.grains),
-                    "layers": None if u.layers is None else list(u.layers),
-                }
-                for u in self.uniform
-            ],
-        }
 
 
 # ------------------------------------------------------------------ pattern
@@ -393,7 +262,6 @@ class Slab:
     depth: int
     sides: str = "periodic"
     floor: str = "rough"
-    _cache: dict = field(default_factory=dict, repr=False)
 
     # ---------------------------------------------------------------- geometry
     @property
@@ -530,7 +398,7 @@ class Slab:
     @property
     def n_unknowns(self) -> int:
         """Unknowns of the whole slab (after floor modifications)."""
-        return self.layout.n_columns * self.depth - len(self._floor_dropped_columns)
+        return self.layout.n_columns * self.depth - len(self.floor_dropped_columns)
 
     @property
     def n_equations(self) -> int:
@@ -549,7 +417,7 @@ class Slab:
 
     # ------------------------------------------------------------- smooth floor
     @cached_property
-    def _floor_pattern(self) -> CellPattern | None:
+    def floor_pattern(self) -> CellPattern | None:
         """Owner-end entries of the layer-crossing contacts made smooth-floor contacts.
 
         A support contact on a smooth floor pushes its upper grain along ``up`` (one
@@ -600,7 +468,7 @@ class Slab:
         )
 
     @cached_property
-    def _floor_dropped_columns(self) -> np.ndarray:
+    def floor_dropped_columns(self) -> np.ndarray:
         """Global columns removed by a smooth floor (extra components of rough supports)."""
         if self.floor != "smooth":
             return np.zeros(0, dtype=np.int64)
@@ -617,12 +485,12 @@ class Slab:
         """Force per unit unknown of every column of a layer, shape (n_columns, d).
 
         For a frictionless contact the direction is its normal, for a rough one the
-        Cartesian axes; smooth-floor supports push along ``up``.
+        Cartesian axes; smooth-floor supports push along ``up``. Layers without floor
+        supports share one read-only array.
         """
-        floor_layer = self.floor == "smooth" and layer >= self.depth - self.max_span
-        key = ("dirs", layer) if floor_layer else ("dirs",)
-        if key in self._cache:
-            return self._cache[key]
+        return self._floor_directions.get(layer, self._base_directions)
+
+    def _directions(self, layer: int | None) -> np.ndarray:
         lay = self.layout
         c = self.cell
         d = self.dimension
@@ -631,14 +499,64 @@ class Slab:
         comp = np.arange(lay.n_columns) - lay.first_col[:-1][inst]
         con = lay.contact[inst]
         dirs = np.where(c.friction[con][:, None], np.eye(d)[comp % d], c.normals[con])
-        if floor_layer:
+        if layer is not None:
             sup = self.support_mask(layer)[inst]
             sign = np.where(self.contact_geometry["owner_is_h"][con], 1.0, -1.0)
             fl = sign[:, None] * self.up[None, :]
             dirs = np.where(sup[:, None], np.where((comp == 0)[:, None], fl, 0.0), dirs)
         dirs.setflags(write=False)
-        self._cache[key] = dirs
         return dirs
+
+    @cached_property
+    def _base_directions(self) -> np.ndarray:
+        return self._directions(None)
+
+    @cached_property
+    def _floor_directions(self) -> dict[int, np.ndarray]:
+        """Column directions of the layers with smooth-floor supports, by layer."""
+        if self.floor != "smooth":
+            return {}
+        return {
+            t: self._directions(t) for t in range(max(0, self.depth - self.max_span), self.depth)
+        }
+
+    @cached_property
+    def instance_geometry(self) -> dict[str, np.ndarray]:
+        """Positions of the contact instances of layer 0 (subtract ``t * M`` for layer t).
+
+        Returns
+        -------
+        dict
+            ``point``, ``g_center``, ``h_center``, ``branch`` (n_inst, d); ``span``,
+            ``owner_is_h`` (n_inst,); ``g_lat``, ``h_lat`` lateral cells (n_inst, d - 1),
+            ``g_dep``, ``h_dep`` depth offsets of both ends from the owner layer and
+            ``g``, ``h`` the grains (n_inst,).
+        """
+        c = self.cell
+        lay = self.layout
+        geo = self.contact_geometry
+        con = lay.contact
+        g_lat = lay.owner + geo["g_lat"][con]
+        h_lat = lay.owner + geo["h_lat"][con]
+        g_dep = geo["g_dep"][con]
+        h_dep = geo["h_dep"][con]
+        og = self.cell_origin(g_lat, g_dep)
+        g = c.between[con, 0]
+        h = c.between[con, 1]
+        return {
+            "point": og + c.points[con],
+            "g_center": og + c.centers[g],
+            "h_center": og + c.centers[h] + c.translations[con],
+            "branch": c.branch_vectors[con],
+            "span": geo["span"][con],
+            "owner_is_h": geo["owner_is_h"][con],
+            "g_lat": g_lat,
+            "h_lat": h_lat,
+            "g_dep": g_dep,
+            "h_dep": h_dep,
+            "g": g,
+            "h": h,
+        }
 
     # ------------------------------------------------------------------ loads
     def _check_cell(self, cell: Sequence[int] | int | None) -> tuple[int, ...]:
@@ -723,7 +641,7 @@ class Slab:
             f = self._check_force(weight, -self.up)
         return Load((), (UniformForce(f, tuple(range(self.cell.n_grains)), None),), "gravity")
 
-    def _point_rows(self, p: PointForce) -> tuple[int, int, np.ndarray, np.ndarray]:
+    def point_rows(self, p: PointForce) -> tuple[int, int, np.ndarray, np.ndarray]:
         """(layer, flat lateral cell, row indices, values) of a point force."""
         c = self.cell
         d = self.dimension
@@ -742,7 +660,7 @@ class Slab:
                 vals += [v / c.length_scale for v in p.torque]
         return p.layer, flat, np.array(rows), np.array(vals, dtype=float)
 
-    def _uniform_rows(self, u: UniformForce) -> np.ndarray:
+    def uniform_rows(self, u: UniformForce) -> np.ndarray:
         """Row vector (per cell) of a uniform term."""
         d = self.dimension
         v = np.zeros(self.rows_per_cell)
@@ -760,9 +678,9 @@ class Slab:
             ul = range(self.depth) if u.layers is None else u.layers
             idx = [pos[int(t)] for t in ul if int(t) in pos]
             if idx:
-                F[idx] += self._uniform_rows(u)
+                F[idx] += self.uniform_rows(u)
         for p in load.points:
-            t, flat, rows, vals = self._point_rows(p)
+            t, flat, rows, vals = self.point_rows(p)
             if t in pos:
                 F[pos[t], flat, rows] += vals
         return F
@@ -794,12 +712,17 @@ class Slab:
         The row is in the layer ``dep`` below the owner layer; entries of grains outside
         the slab laterally (walls) are left out, entries of support grains are kept here
         and dropped by the depth test at assembly.
+
+        Returns
+        -------
+        row, col, dep : ndarray of int, shape (E,)
+        value : ndarray, shape (E,)
         """
-        if "entries" in self._cache:
-            return self._cache["entries"]
-        out = self._entries_for(self.pattern, np.ones(self.layout.n_instances, bool))
-        self._cache["entries"] = out
-        return out
+        return self._layer_entries
+
+    @cached_property
+    def _layer_entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self._entries_for(self.pattern, np.ones(self.layout.n_instances, bool))
 
     def _entries_for(self, pat: CellPattern, inst_mask: np.ndarray):
         lay = self.layout
@@ -827,10 +750,10 @@ class Slab:
         col = lay.first_col[:-1][inst_rep] + pat.comp[e]
         return row[ok], col[ok], pat.dep[e][ok], pat.value[e][ok]
 
-    def _floor_entries(self, layer: int):
+    def floor_entries(self, layer: int):
         """Entries of the support instances of ``layer`` with a smooth floor."""
         sup = self.support_mask(layer)
-        r, c, dep, v = self._entries_for(self._floor_pattern, sup)
+        r, c, dep, v = self._entries_for(self.floor_pattern, sup)
         return r, c, dep, v
 
     def matrix(self, depth: int | None = None) -> sp.csr_array:
@@ -866,7 +789,7 @@ class Slab:
                     else np.zeros(0, np.int64)
                 )
                 drop_cols.append(tt * Cn + inst_cols)
-                fr, fc, fdep, fv = sub._floor_entries(tt)
+                fr, fc, fdep, fv = sub.floor_entries(tt)
                 ok = tt + fdep < H
                 ext_r.append((tt + fdep[ok]) * R + fr[ok])
                 ext_c.append(tt * Cn + fc[ok])
@@ -878,7 +801,7 @@ class Slab:
         n_cols = H * Cn
         A = sp.coo_array((vals, (rows, cols)), shape=(H * R, n_cols)).tocsr()
         A.sum_duplicates()
-        dropped = sub._floor_dropped_columns
+        dropped = sub.floor_dropped_columns
         if len(dropped):
             keepc = np.setdiff1d(np.arange(n_cols), dropped)
             A = A[:, keepc]
@@ -887,7 +810,7 @@ class Slab:
     def expand(self, x_reduced: np.ndarray) -> np.ndarray:
         """Solution of :meth:`matrix` (columns without smooth-floor drops) as the full
         layer-major vector with zeros in the dropped columns, shape (..., H * n_columns)."""
-        dropped = self._floor_dropped_columns
+        dropped = self.floor_dropped_columns
         n = self.depth * self.layout.n_columns
         if not len(dropped):
             return x_reduced
@@ -919,19 +842,6 @@ class Slab:
             "square": self.is_square,
             "max_span": self.max_span,
         }
-
-    # ------------------------------------------------------------------ solve
-    def solve(self, load: Load | Sequence[Load] | None = None, **kwargs):
-        """Solve the slab under a load (or several); see :func:`granstress.solve.solve`."""
-        from granstress.transmission.solve import solve
-
-        return solve(self, load, **kwargs)
-
-    def stream(self, load: Load | None = None, **kwargs):
-        """Streaming solve keeping only chosen outputs; see :func:`granstress.solve.stream`."""
-        from granstress.transmission.solve import stream
-
-        return stream(self, load, **kwargs)
 
 
 def _with_depth(slab: Slab, depth: int) -> Slab:
