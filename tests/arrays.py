@@ -45,7 +45,10 @@ TRI_A = dict(
 
 
 def load_example(name: str) -> PeriodicArray:
-    """A spec example file (``name`` with its suffix) built directly, without the builder."""
+    """An example file of ``examples/`` (``name`` with or without ``.json``) built directly,
+    without the builder or the io module."""
+    if not name.endswith(".json"):
+        name += ".json"
     d = json.loads((EXAMPLES / name).read_text())
     names = [g["name"] for g in d["grains"]]
     idx = {n: i for i, n in enumerate(names)}

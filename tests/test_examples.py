@@ -8,6 +8,7 @@ files cannot drift apart: a file without a row, or a row without a file, fails.
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 
@@ -73,4 +74,23 @@ def test_generated_examples_are_rebuilt_by_their_command(
         assert "contract example" in line
         return
     assert main(made[1].split()) == 0
-    assert json.loads(capsys.readouterr().out) == json.loads((EXAMPLES / name).read_text())
+    _assert_same_json(
+        json.loads(capsys.readouterr().out), json.loads((EXAMPLES / name).read_text())
+    )
+
+
+def _assert_same_json(a: object, b: object, path: str = "") -> None:
+    """Equal documents, numbers to 1e-12 relative (the last bit of a normal may differ
+    between BLAS builds)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            _assert_same_json(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _assert_same_json(x, y, f"{path}[{i}]")
+    elif isinstance(a, float | int) and isinstance(b, float | int) and not isinstance(a, bool):
+        assert math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-14), (path, a, b)
+    else:
+        assert a == b, path

@@ -99,7 +99,7 @@ class SphinxRoles(griffe.Extension):
             target = text.lstrip("~")
             title = target.rsplit(".", 1)[-1] if text.startswith("~") else target
         target = target.lstrip("~").removesuffix("()")
-        path = _resolve(target, obj)
+        path = _resolve(target, obj, collection)
         if path is None:
             return f"`{title}`"
         try:
@@ -111,10 +111,16 @@ class SphinxRoles(griffe.Extension):
         return f"[`{title}`][{path}]"
 
 
-def _resolve(target: str, obj: griffe.Object) -> str | None:
+def _resolve(target: str, obj: griffe.Object, collection: Any) -> str | None:
     """The full path of ``target`` as seen from ``obj``; None outside granstress."""
-    if target.startswith("."):  # Sphinx's ``.name``: searched from the current module
-        return f"{obj.module.path}.{target.lstrip('.')}"
+    if target.startswith("."):  # Sphinx's ``.name``: from the current module, then upwards
+        scope = obj.module.path
+        while scope:
+            try:
+                return collection[f"{scope}{target}"].path
+            except (KeyError, griffe.AliasResolutionError, griffe.CyclicAliasError):
+                scope = scope.rpartition(".")[0]
+        return f"{obj.module.path}{target}"
     head, _, rest = target.partition(".")
     if head == "granstress":
         return target

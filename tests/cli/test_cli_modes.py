@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from conftest import load_example
+from arrays import load_example
 
 from granstress.cli import main
 from granstress.model.generators import generate

@@ -1,4 +1,4 @@
-"""Strict reading of array documents (granstress.io)."""
+"""Strict reading of array documents (granstress.model.io)."""
 
 from __future__ import annotations
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import load_example, random_fcc, random_honeycomb, random_triangular
+from arrays import load_example
+from randomarrays import random_fcc, random_honeycomb, random_triangular
 
 from granstress.model.array import ArrayBuilder
 from granstress.periodic.analysis import analyze

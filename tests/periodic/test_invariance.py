@@ -7,9 +7,9 @@ sets of undirected lines. Hypothesis draws the seeds (derandomised).
 from __future__ import annotations
 
 import numpy as np
-from conftest import random_fcc, random_honeycomb, random_rotation, random_triangular
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from randomarrays import random_fcc, random_honeycomb, random_rotation, random_triangular
 
 from granstress.core.linalg import to_mandel
 from granstress.periodic.analysis import analyze

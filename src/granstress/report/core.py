@@ -6,7 +6,7 @@ list of :class:`Check` objects. Every check compares a measured deviation with a
 tolerance; a section passes when it is available, raised no error, has at least
 one check and every check passes. Nothing here decides a verdict by itself: the
 deviations come from the computations in :mod:`granstress.report.sections` and
-:mod:`granstress.report.transmission`. A :class:`SectionSpec` says how to compute
+:mod:`granstress.report.sections.transmission`. A :class:`SectionSpec` says how to compute
 one section; the registry of them is :data:`granstress.report.sections.SECTIONS`.
 """
 
@@ -36,7 +36,7 @@ class Unavailable(Exception):
 
     The sections of :mod:`granstress.report.sections` import what they need at the
     top of their modules; :func:`require`, :func:`optional` and
-    :attr:`SectionSpec.requires` serve :mod:`granstress.report.transmission`, which
+    :attr:`SectionSpec.requires` serve :mod:`granstress.report.sections.transmission`, which
     still names its modules as strings.
 
     Parameters

@@ -3,7 +3,7 @@
 The drawing is in :mod:`granstress.plot.figures`; this module turns a finished
 figure into PNG bytes held by :class:`~granstress.report.core.Figure`.
 :func:`new_figure` and :func:`style` are the plot layer's, named here for
-:mod:`granstress.report.transmission`, which draws its own axes.
+:mod:`granstress.report.sections.transmission`, which draws its own axes.
 """
 
 from __future__ import annotations

@@ -9,9 +9,17 @@ order of the report.
 
 from __future__ import annotations
 
-from granstress.report import transmission
 from granstress.report.core import SectionSpec
-from granstress.report.sections import classes, counting, cubic, fcc, friction, mohr, triangular
+from granstress.report.sections import (
+    classes,
+    counting,
+    cubic,
+    fcc,
+    friction,
+    mohr,
+    transmission,
+    triangular,
+)
 
 #: Every section of the report, in order.
 SECTIONS: tuple[SectionSpec, ...] = (

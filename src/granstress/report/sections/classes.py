@@ -281,7 +281,7 @@ TEXT = (
     "T from the first order in k of the Bloch equilibrium equations restricted to "
     "the extra zero modes (zero modes beyond rigid translations). The 'paper' column "
     "is derived independently: coordination against z_m gives hyper/hypostatic; "
-    "otherwise the closed form of `granstress.closedforms` for that kind of array "
+    "otherwise the closed form of `granstress.periodic.closedforms` for that kind of array "
     "gives the number of independent linear equations (none: DL; fewer than "
     "(d^2-d)/2: mixed) and whether they vanish on the isotropic stress (FPA)."
 )

@@ -414,7 +414,7 @@ def m_independence_checks(m: MIndependence) -> list[Check]:
 # --------------------------------------------------------------- formatting
 COUNTING_TEXT = (
     "Every array of the table is drawn at random (distorted lattice, tilted normals, "
-    "moved contact points) by `granstress.generators` and analysed by the engine, "
+    "moved contact points) by `granstress.model.generators` and analysed by the engine, "
     "which counts the force and torque balance equations that are not identically "
     "zero (torque rows of spheres drop out) and the contact-force unknowns. The "
     "paper's formula is evaluated from d, the friction and the grain shape alone."

@@ -329,7 +329,7 @@ def law_checks(rows: list[LawRow]) -> list[Check]:
 # --------------------------------------------------------------- formatting
 TEXT = (
     "The first table evaluates eq. 16 as printed and the Mohr-Coulomb construction of "
-    "`granstress.mohr` (the line through the origin tangent to the Mohr circle, sin "
+    "`granstress.periodic.mohr` (the line through the origin tangent to the Mohr circle, sin "
     "phi = (s1-s2)/(s1+s2)) for a range of principal ratios, and searches numerically "
     "over all plane orientations of a randomly rotated compressive stress for the "
     "largest shear-to-normal traction ratio. The second applies the construction to "

@@ -1,12 +1,12 @@
 """The stress-transmission section: point-loaded slabs, measured and predicted rays.
 
-For a GL, an FPA and a DL array a finite slab is cut (:mod:`granstress.slab`),
+For a GL, an FPA and a DL array a finite slab is cut (:mod:`granstress.transmission.slab`),
 loaded by a unit point force on the middle grain of the top layer and solved at
-the grain level (:mod:`granstress.solve`); the rays are measured from the
-transmitted contact forces alone (:mod:`granstress.response`) and compared with
+the grain level (:mod:`granstress.transmission.solvers`); the rays are measured from the
+transmitted contact forces alone (:mod:`granstress.transmission.rays`) and compared with
 the rays of the continuum point-load solution of force balance plus the engine's
-law (:func:`granstress.continuum.predicted_rays`). The Bloch modes along the depth
-(:mod:`granstress.dispersion`) show whether downward propagation is stable and,
+law (:func:`granstress.transmission.continuum.predicted_rays`). The Bloch modes along the depth
+(:mod:`granstress.transmission.dispersion`) show whether downward propagation is stable and,
 near q = 0, give the rays a third time.
 """
 
@@ -28,6 +28,7 @@ from granstress.report.core import (
     optional,
     require,
 )
+from granstress.transmission.rays import Ray
 
 TRANSMISSION_PAPER = (
     "Introduction: 'photoelastic visualization experiments show that stresses in "
@@ -44,9 +45,10 @@ TRANSMISSION_PAPER = (
 REQUIRES: tuple[str, ...] = (
     "model.generators",
     "transmission.slab",
-    "transmission.solve",
-    "transmission.response",
+    "transmission.solvers",
+    "transmission.results",
     "transmission.continuum",
+    "plot.network",
 )
 
 #: Largest accepted angle (degrees) between a measured and a predicted ray.
@@ -145,8 +147,9 @@ def compute_transmission(sec: Section, st: Settings) -> None:
     networks, profiles, rays, dispersion."""
     gen = require("model.generators", "GENERATORS")
     slab_mod = require("transmission.slab", "build_slab")
-    require("transmission.solve", "solve")
-    resp_mod = require("transmission.response", "plot_network")
+    solvers = require("transmission.solvers", "solve")
+    resp_mod = require("plot.network", "plot_network")
+    stab = require("transmission.stability", "stable_layer")
     cont = require("transmission.continuum", "predicted_rays")
     disp_mod = optional("transmission.dispersion", "dispersion", "brillouin_zone", "small_q_rays")
 
@@ -172,19 +175,17 @@ def compute_transmission(sec: Section, st: Settings) -> None:
     for case in _cases(st):
         raw = gen.GENERATORS[case["name"]](**case["params"])
         if case["layer"] == "auto":  # the cut whose slab has no growing mode
-            from granstress.transmission.solve import stable_layer
-
-            case = {**case, "layer": stable_layer(raw).layer}
+            case = {**case, "layer": stab.stable_layer(raw).layer}
             case["label"] += f", layers {case['layer']} (stable_layer)"
         arr = _layer_horizontal(raw, case["layer"])
         an = analyze(arr)
         W, H = case["size"]
         slab = slab_mod.build_slab(arr, W, H, layer=case["layer"])
-        resp = slab.solve()
+        resp = solvers.solve(slab)
         lv = slab.layer_vectors[0]
         pred_all = cont.predicted_rays(an, lv)
         pred = _loaded_rays(pred_all)
-        meas = _loaded_rays(resp.rays)
+        meas = _loaded_rays([r.to_dict() for r in resp.rays])
         md = np.array([r["direction"] for r in meas]).reshape(-1, 2)
         pdirs = np.array([r["direction"] for r in pred]).reshape(-1, 2)
         pairing, worst_angle = match_lines(md, pdirs)
@@ -200,7 +201,7 @@ def compute_transmission(sec: Section, st: Settings) -> None:
         fdir = -slab.up
         sums = []
         for t in range(H):
-            _, fv, _ = resp.cut(t)
+            fv = resp.cut(t).forces
             sums.append(float(np.sum(fv @ fdir)))
         balance = float(np.max(np.abs(np.array(sums) - 1.0)))
         # predicted directions are the engine's characteristics
@@ -327,7 +328,7 @@ def compute_transmission(sec: Section, st: Settings) -> None:
         fig_resp = resp
         if not st.quick:  # draw a slab of moderate size: the chains stay visible
             fw, fh = case["figure_size"]
-            fig_resp = slab_mod.build_slab(arr, fw, fh, layer=case["layer"]).solve()
+            fig_resp = solvers.solve(slab_mod.build_slab(arr, fw, fh, layer=case["layer"]))
         sec.figures.append(_network_figure(case, fig_resp, pred, resp_mod))
         sec.figures.append(_profile_figure(case, resp))
         if disp_mod is not None:
@@ -426,7 +427,7 @@ def _network_figure(case: dict, resp: Any, pred: list[dict], resp_mod: Any):
     resp_mod.plot_network(
         resp,
         ax=ax,
-        predicted=pred,
+        predicted=[Ray.from_mapping(r) for r in pred],
         measured=True,
         window=window,
         max_segments=60_000,
@@ -459,7 +460,8 @@ def _profile_figure(case: dict, resp: Any):
     ts = sorted({max(1, int(round(x))) for x in np.linspace(0, H - 1, 5)[1:]})
     reach = 0.0
     for i, t in enumerate(ts):
-        p, fv, h = resp.cut(t)
+        c = resp.cut(t)
+        p, fv, h = c.points, c.forces, c.heights
         u = _wrapped(p @ e1 - pos @ e1, period)
         w = fv @ fdir
         b = np.floor(u / Lw + 0.5).astype(int)
