@@ -13,8 +13,19 @@ import sys
 
 from granstress.core.errors import GranstressError
 
-#: Sub-command modules, in the order shown by ``granstress --help``.
-COMMANDS = ("analyze", "lattice", "respond", "modes", "reproduce")
+#: Sub-commands and the modules that define them, in the order shown by
+#: ``granstress --help`` (``import`` is a Python keyword, hence ``importer``).
+COMMANDS = (
+    ("analyze", "analyze"),
+    ("lattice", "lattice"),
+    ("import", "importer"),
+    ("export", "export"),
+    ("jam", "jam"),
+    ("respond", "respond"),
+    ("modes", "modes"),
+    ("ensemble", "ensemble"),
+    ("reproduce", "reproduce"),
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -37,11 +48,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"granstress {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS:
+    for _command, module in COMMANDS:
         try:
-            mod = importlib.import_module(f".{name}", __name__)
-        except ModuleNotFoundError as exc:  # command not built yet
-            if exc.name and exc.name.endswith(name):
+            mod = importlib.import_module(f".{module}", __name__)
+        except ModuleNotFoundError as exc:  # a command module not in this build
+            if exc.name == f"{__name__}.{module}":
                 continue
             raise
         mod.register(sub)
