@@ -334,3 +334,86 @@ def test_description_says_what_was_built(name):
     seeded = G.generate(name, seed=4).description
     assert seeded.endswith("seed=4.")
     assert "regular" not in seeded
+
+
+# ------------------------------------------------------------------- disorder
+def _displacements(base, S, amplitude, seed):
+    exact = base.supercell(np.diag(S))
+    moved = G.disordered_supercell(base, S, amplitude, seed)
+    return exact, moved, (moved.centers - exact.centers) / base.length_scale
+
+
+@pytest.mark.parametrize("name", ["triangular", "honeycomb", "fcc", "cubic"])
+def test_disorder_amplitude_is_per_grain_in_primitive_lengths(name):
+    base = G.generate(name, seed=3)
+    d = base.dimension
+    small = (2,) * d
+    big = (16, 17) if d == 2 else (6, 6, 7)
+    amplitude = 0.04
+    stats = []
+    for S in (small, big):
+        exact, moved, u = _displacements(base, S, amplitude, 11)
+        assert moved.n_grains == exact.n_grains == int(np.prod(S)) * base.n_grains
+        # every coordinate of every grain moved, by at most the amplitude (uniform law)
+        assert np.all(np.abs(u) > 0) and np.max(np.abs(u)) <= amplitude
+        stats.append(u.ravel())
+    # the large cell: the displacement law is uniform on [-A, A] (std A/sqrt 3, max -> A)
+    u = stats[1]
+    assert abs(np.std(u) - amplitude / np.sqrt(3)) < 0.05 * amplitude
+    assert np.max(np.abs(u)) > 0.97 * amplitude
+    # and it does not grow with the supercell (the bug: scaled by the big cell's length)
+    assert abs(np.std(stats[0]) - np.std(stats[1])) < 0.35 * amplitude
+
+
+def test_disorder_is_deterministic_by_seed():
+    base = G.generate("triangular", seed=1)
+    a = G.disordered_supercell(base, (4, 5), 0.1, 7)
+    b = G.disordered_supercell(base, (4, 5), 0.1, 7)
+    c = G.disordered_supercell(base, (4, 5), 0.1, 8)
+    assert array_to_dict(a) == array_to_dict(b)
+    assert not np.allclose(a.centers, c.centers)
+    np.testing.assert_array_equal(a.between, c.between)
+    np.testing.assert_array_equal(a.offsets, c.offsets)
+
+
+@pytest.mark.parametrize("name", ["cubic", "square_disks", "disks_triangular"])
+def test_disordered_spheres_keep_their_contacts_on_the_branch_vectors(name):
+    base = G.generate(name, shear=0.2) if name != "disks_triangular" else G.generate(name)
+    assert np.all(base.is_sphere)
+    S = (3,) * base.dimension
+    moved = G.disordered_supercell(base, S, 0.1, 5)
+    assert np.all(moved.is_sphere)
+    lb = moved.branch_vectors
+    unit = lb / np.linalg.norm(lb, axis=1)[:, None]
+    # normal along the branch vector, point at its middle
+    assert np.max(np.abs(np.abs(np.sum(unit * moved.normals, axis=1)) - 1.0)) < 1e-12
+    mid = moved.centers[moved.between[:, 0]] + 0.5 * lb
+    assert np.max(np.abs(moved.points - mid)) < 1e-12
+    # and the branch vectors really changed: the disorder is not a rigid shift
+    exact = base.supercell(np.diag(S))
+    assert np.min(np.linalg.norm(lb - exact.branch_vectors, axis=1)) > 0
+
+
+def test_disordered_aspherical_cell_moves_points_and_normals():
+    base = G.generate("triangular", seed=2)
+    exact = base.supercell(np.diag([3, 3]))
+    moved = G.disordered_supercell(base, (3, 3), 0.05, 1)
+    assert np.all(np.linalg.norm(moved.points - exact.points, axis=1) > 0)
+    tilt = np.arccos(np.clip(np.abs(np.sum(moved.normals * exact.normals, axis=1)), 0, 1))
+    assert 0 < np.median(tilt) < 0.2
+    an = analyze(moved)
+    assert (an.class_, an.stress_dimension) == ("GL", 2)
+
+
+def test_disorder_errors():
+    base = G.generate("triangular")
+    for kwargs, field in (
+        ({"supercell": (2,), "amplitude": 0.1}, "supercell"),
+        ({"supercell": (2, 0), "amplitude": 0.1}, "supercell"),
+        ({"supercell": (2, 1.5), "amplitude": 0.1}, "supercell"),
+        ({"supercell": (2, 2), "amplitude": -0.1}, "disorder"),
+        ({"supercell": (2, 2), "amplitude": 0.7}, "disorder"),
+    ):
+        with pytest.raises(InputError) as exc:
+            G.disordered_supercell(base, seed=1, **kwargs)
+        assert exc.value.field == field

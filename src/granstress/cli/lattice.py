@@ -1,5 +1,10 @@
 """``granstress lattice NAME [--seed S] [--param KEY=VALUE ...] [--KEY VALUE ...]``.
 
+``--supercell n m [l]`` repeats the array on the diagonal supercell; ``--disorder A
+--disorder-seed S`` then moves every grain and contact independently
+(:func:`granstress.model.generators.disordered_supercell`, amplitude per grain in
+units of the primitive cell's length).
+
 Prints the array built by :func:`granstress.model.generators.generate` as JSON (the
 contract format) on standard output; ``granstress lattice --list`` lists the
 arrays and their parameters. Parameters are given either as ``--param key=value``
@@ -18,7 +23,16 @@ import sys
 from typing import Any
 
 from granstress.core.errors import InputError
-from granstress.model.generators import DIMENSIONS, GENERATORS, PARAMETERS, Parameter, generate
+from granstress.model.generators import (
+    DIMENSIONS,
+    GENERATORS,
+    MAX_DISORDER,
+    PARAMETERS,
+    Parameter,
+    disordered_supercell,
+    generate,
+    supercell_matrix,
+)
 from granstress.model.io import dumps_array
 
 #: Every parameter name that some generator accepts (named options), seed excluded.
@@ -164,6 +178,26 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="a generator parameter (repeatable), e.g. --param normal_tilt=0.2",
     )
     p.add_argument("--compact", action="store_true", help="JSON on one line")
+    p.add_argument(
+        "--supercell",
+        nargs="+",
+        default=None,
+        metavar="N",
+        help="repeat the array on the diagonal supercell n m [l] (d positive integers)",
+    )
+    p.add_argument(
+        "--disorder",
+        default=None,
+        metavar="A",
+        help="move every grain and contact independently by A per grain (in primitive "
+        f"cell lengths, 0 <= A < {MAX_DISORDER}); needs --disorder-seed",
+    )
+    p.add_argument(
+        "--disorder-seed",
+        default=None,
+        metavar="S",
+        help="random seed of the disorder (non-negative integer)",
+    )
     helps = {q.name: q.help for ps in PARAMETERS.values() for q in ps}
     for name in _NAMED:
         takers = ", ".join(n for n, ps in PARAMETERS.items() if any(q.name == name for q in ps))
@@ -216,18 +250,58 @@ def collect_parameters(
     return name, params, {k: where for k, (_t, where) in raw.items()}
 
 
+def _cell_options(args: argparse.Namespace, d: int) -> tuple[Any, float | None, int | None] | None:
+    """(S, amplitude, seed) of ``--supercell``/``--disorder``/``--disorder-seed``, or None."""
+    sup, amp, seed = args.supercell, args.disorder, args.disorder_seed
+    if sup is None and amp is None and seed is None:
+        return None
+    if amp is None and seed is not None:
+        raise InputError("--disorder-seed", "only with --disorder")
+    if sup is None:
+        diag = [1] * d
+    else:
+        if len(sup) != d:
+            raise InputError("--supercell", f"needs {d} integers for a {d}D array, got {len(sup)}")
+        diag = []
+        for text in sup:
+            try:
+                diag.append(int(text, 10))
+            except ValueError:
+                raise InputError("--supercell", f"must be integers, got {text!r}") from None
+    try:
+        S = supercell_matrix(diag, d)
+    except InputError as exc:
+        raise InputError("--supercell", exc.message) from None
+    if amp is None:
+        return S, None, None
+    amplitude = parse_value(
+        Parameter("disorder", "float", 0.0, "", 0.0, MAX_DISORDER), amp, d, "--disorder"
+    )
+    if seed is None:
+        raise InputError("--disorder-seed", "needed with --disorder (the disorder is random)")
+    s = parse_value(Parameter("seed", "int", None, "", 0), seed, d, "--disorder-seed")
+    return S, amplitude, s
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``granstress lattice``."""
     if args.list:
         sys.stdout.write(listing() + "\n")
         return 0
     name, params, where = collect_parameters(args)
+    cell = _cell_options(args, DIMENSIONS[name])
     try:
         array = generate(name, **params)
     except InputError as exc:
         if exc.field in where:  # name the option rather than the keyword
             raise InputError(where[exc.field], exc.message) from None
         raise
+    if cell is not None:
+        S, amplitude, seed = cell
+        if amplitude is None:
+            array = array.supercell(S)
+        else:
+            array = disordered_supercell(array, S, amplitude, seed)
     text = dumps_array(array, indent=None if args.compact else 2)
     sys.stdout.write(text + "\n")
     return 0

@@ -56,7 +56,8 @@ M_CASES: tuple[tuple[str, str, dict[str, Any], str], ...] = (
     ("diamond, c = 0", "diamond", {}, "DL"),
 )
 
-#: Amplitude of the disorder applied to supercells.
+#: Amplitude of the disorder applied to supercells, per grain, in units of the primitive
+#: cell's length V**(1/d).
 DISORDER = 0.03
 
 
@@ -154,47 +155,34 @@ def count_arrays(st: Settings) -> list[CountRow]:
     return rows
 
 
-def perturbed(array: PeriodicArray, rng: np.random.Generator, amplitude: float) -> PeriodicArray:
+def perturbed(
+    array: PeriodicArray,
+    rng: np.random.Generator,
+    amplitude: float,
+    length: float | None = None,
+) -> PeriodicArray:
     """A copy of ``array`` with every grain and contact moved independently.
 
-    Grain centres move by ``amplitude`` (in units of the cell length scale). Contacts
-    between two spheres stay sphere contacts (point at the middle of the new branch
-    vector, normal along it); other contact points move by ``amplitude`` and
-    frictionless normals tilt by about ``amplitude`` radians. Applied to a supercell,
-    this turns it into a genuinely disordered cell of M grains.
+    :func:`granstress.model.generators.disorder`: grain centres and contact points
+    move by ``amplitude`` per grain in units of ``length`` (the primitive cell's
+    length ``V**(1/d)``; default the length per grain of ``array``), whatever the
+    size of the supercell. Contacts between two spheres stay sphere contacts (point at
+    the middle of the new branch vector, normal along it); frictionless normals tilt
+    by about ``amplitude`` radians. Applied to a supercell, this turns it into a
+    genuinely disordered cell of M grains.
 
     Parameters
     ----------
     array : PeriodicArray
     rng : numpy.random.Generator
     amplitude : float
+    length : float, optional
 
     Returns
     -------
     PeriodicArray
     """
-    d = array.dimension
-    ell = array.length_scale
-    centers = array.centers + amplitude * ell * rng.uniform(-1, 1, size=array.centers.shape)
-    g, h = array.between[:, 0], array.between[:, 1]
-    R = array.translations
-    branch = centers[h] + R - centers[g]
-    sph = array.is_sphere[g] & array.is_sphere[h] & ~array.friction
-    points = array.points + amplitude * ell * rng.uniform(-1, 1, size=array.points.shape)
-    normals = array.normals + amplitude * rng.normal(size=array.normals.shape) / np.sqrt(d)
-    points[sph] = centers[g[sph]] + 0.5 * branch[sph]
-    normals[sph] = branch[sph]
-    return PeriodicArray(
-        array.lattice,
-        array.names,
-        centers,
-        array.between,
-        array.offsets,
-        points,
-        normals,
-        array.friction,
-        array.description + " (disordered copy)",
-    )
+    return generators.disorder(array, amplitude, rng, length=length)
 
 
 def supercells(d: int, quick: bool) -> list[np.ndarray]:
@@ -305,7 +293,8 @@ def m_independence(st: Settings) -> MIndependence:
         for S in supercells(d, st.quick):
             sup = base.supercell(S)
             self_chain = _has_self_chain(sup)
-            for kind, arr in (("exact", sup), ("disordered", perturbed(sup, rng, DISORDER))):
+            dis = perturbed(sup, rng, DISORDER, base.length_scale)
+            for kind, arr in (("exact", sup), ("disordered", dis)):
                 an = analyze(arr)
                 want: int | str = expected if kind == "exact" else d
                 if kind == "disordered" and self_chain:
