@@ -46,25 +46,10 @@ FCC_DEPTH = 20
 
 # ------------------------------------------------------------------ arrays
 def triangular():
-    """The regular triangular array of the generators (fallback: the same by hand)."""
-    try:
-        from granstress.model.generators import generate
+    """The regular triangular array of the generators (``granstress lattice triangular``)."""
+    from granstress.model.generators import generate
 
-        return generate("triangular")
-    except ImportError:  # pragma: no cover - generators are part of the package
-        import numpy as np
-
-        from granstress.model.array import ArrayBuilder
-
-        lat = np.array([[1.0, 0.0], [-0.5, np.sqrt(3) / 2]])
-        b = ArrayBuilder(lat)
-        b.add_grain("A", [0.0, 0.0])
-        for k, off in enumerate(([1, 0], [0, 1], [-1, -1])):
-            R = np.array(off) @ lat
-            a = 0.1 * (1, -1, 0)[k]
-            rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-            b.add_contact("A", "A", off, 0.5 * R, rot @ R)
-        return b.build()
+    return generate("triangular")
 
 
 def fcc():
@@ -290,7 +275,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a ~30 s version")
     ap.add_argument("--case", nargs=2, metavar=("KIND", "N"), help=argparse.SUPPRESS)
-    ap.add_argument("--out", default=str(HERE / "results.json"), help="raw results (JSON)")
+    ap.add_argument(
+        "--out",
+        default=str(HERE / "results.json"),
+        help="raw results (JSON); the analysis part goes to <stem>-analysis.json beside it",
+    )
     ap.add_argument("--no-cli", action="store_true", help="skip the command-line cases")
     args = ap.parse_args(argv)
     if args.case:
@@ -327,8 +316,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\n`{r['command']}`: {r['total_s']:.2f} s wall (whole command)")
     print("\n## Periodic analysis of large cells (dense SVD vs sparse Lanczos)\n")
     sys.stdout.flush()
+    # the analysis results go beside --out (results-analysis.json by default), so that
+    # --out elsewhere never overwrites the committed bench/results-analysis.json
+    out = Path(args.out)
+    analysis_out = out.with_name(f"{out.stem}-analysis{out.suffix or '.json'}")
     subprocess.run(
-        [sys.executable, str(HERE / "analysis.py"), *(["--quick"] if args.quick else [])],
+        [
+            sys.executable,
+            str(HERE / "analysis.py"),
+            *(["--quick"] if args.quick else []),
+            "--out",
+            str(analysis_out),
+        ],
         check=False,
     )
     print(f"\nbenchmark wall time {time.perf_counter() - t_all:.0f} s")

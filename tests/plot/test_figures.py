@@ -96,3 +96,15 @@ def test_the_legend_names_every_series():
     ax = plots.shear_residuals(engine, closed)
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == ["2D engine (square disks)", "2D closed form, span{a_i a_i}"]
+
+
+def test_polar_legend_entries_show_marker_and_line_and_differ():
+    series = [(f"s{i}", np.array([10.0 * i, 10.0 * i + 70.0])) for i in range(len(plots.STYLES))]
+    ax = plots.polar_rays(series)
+    handles = ax.get_legend().legend_handles
+    keys = []
+    for h in handles:
+        assert h.get_marker() not in (None, "", "None", " "), h.get_label()
+        assert h.get_linestyle() not in ("None", "", " "), h.get_label()
+        keys.append((str(h.get_linestyle()), h.get_marker(), h.get_color()))
+    assert len(set(keys)) == len(series)

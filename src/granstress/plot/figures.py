@@ -150,18 +150,29 @@ def polar_rays(
         first = True
         for a in np.atleast_1d(angles):
             th = np.radians([a, a + 180.0])
+            # one line through the origin, its two ends marked (so that the legend
+            # entry shows both the line style and the marker of the series)
             ax.plot(
                 [th[0], 0, th[1]],
                 [r, 0, r],
                 color=st["color"],
                 linestyle=st["linestyle"],
+                marker=st["marker"],
+                markevery=[0, 2],
+                ms=7,
                 linewidth=1.6,
                 label=label if first else None,
             )
-            ax.plot(th, [r, r], linestyle="none", marker=st["marker"], color=st["color"], ms=7)
             first = False
         if first:  # no rays: show the entry in the legend anyway
-            ax.plot([], [], color=st["color"], linestyle=st["linestyle"], label=f"{label}: none")
+            ax.plot(
+                [],
+                [],
+                color=st["color"],
+                linestyle=st["linestyle"],
+                marker=st["marker"],
+                label=f"{label}: none",
+            )
     ax.set_rticks([])
     ax.set_thetagrids(range(0, 360, 30), labels=[f"{t}°" for t in range(0, 360, 30)])
     ax.set_title(title or "ray direction angle (degrees from the x axis)", pad=18)
