@@ -451,3 +451,49 @@ def test_random_corruptions_only_raise_input_errors() -> None:
             assert "\n" not in str(exc)
             assert exc.field
     assert failures > 300
+
+
+# ---------------------------------------------------------------------- optional fields kept
+def test_optional_fields_are_kept_and_written_back() -> None:
+    doc = square_doc()
+    doc["grains"][0]["radius"] = 0.5
+    doc["grains"][0]["source_id"] = 17
+    doc["grains"][1]["source_id"] = "p-2"
+    doc["contacts"][0]["force"] = 1.25
+    doc["contacts"][2]["force"] = [0.5, -0.25]
+    arr = array_from_dict(doc)
+    assert arr.radii is not None and arr.radii[0] == 0.5 and np.isnan(arr.radii[1])
+    assert arr.source_ids == (17, "p-2")
+    # a mixed array keeps force vectors: the frictionless one is phi times its normal
+    assert arr.forces is not None and arr.forces.shape == (3, 2)
+    np.testing.assert_allclose(arr.forces[0], [1.25, 0.0])
+    assert np.all(np.isnan(arr.forces[1]))
+    np.testing.assert_allclose(arr.forces[2], [0.5, -0.25])
+    out = array_to_dict(arr)
+    assert out["grains"][0]["radius"] == 0.5 and "radius" not in out["grains"][1]
+    assert out["grains"][0]["source_id"] == 17 and out["grains"][1]["source_id"] == "p-2"
+    assert out["contacts"][0]["force"] == 1.25
+    assert "force" not in out["contacts"][1]
+    assert out["contacts"][2]["force"] == [0.5, -0.25]
+    again = array_from_dict(json.loads(json.dumps(out)))
+    np.testing.assert_array_equal(again.forces, arr.forces)
+    assert again.source_ids == arr.source_ids
+
+
+def test_frictionless_forces_are_numbers_per_contact() -> None:
+    doc = square_doc()
+    doc["contacts"][2]["friction"] = False
+    for c, phi in enumerate([1.0, -2.0, 0.5]):
+        doc["contacts"][c]["force"] = phi
+    arr = array_from_dict(doc)
+    assert arr.forces is not None and arr.forces.shape == (3,)
+    np.testing.assert_array_equal(arr.forces, [1.0, -2.0, 0.5])
+    np.testing.assert_allclose(arr.force_vectors[2], 0.5 * np.array([1.0, 1.0]) / np.sqrt(2))
+    assert [c["force"] for c in array_to_dict(arr)["contacts"]] == [1.0, -2.0, 0.5]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_without_optional_fields_the_output_is_unchanged(seed: int) -> None:
+    out = array_to_dict(random_array(seed, 2))
+    assert all(set(g) == {"name", "center"} for g in out["grains"])
+    assert all("force" not in c for c in out["contacts"])

@@ -51,6 +51,85 @@ def _finite(name: str, a: np.ndarray) -> None:
         raise InputError(name, "must contain finite numbers (no NaN or inf)")
 
 
+#: Relative tolerance under which a frictionless contact's measured force vector is
+#: taken to lie along its normal (in units of the largest measured force).
+FORCE_ALONG_NORMAL_RTOL = 1e-9
+
+
+def _check_radii(value, M: int) -> np.ndarray | None:
+    """Radii ``(M,)``: positive and finite, or NaN for a grain without one."""
+    if value is None:
+        return None
+    try:
+        r = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("grains[].radius", "must be numbers") from None
+    if r.shape != (M,):
+        raise InputError("grains[].radius", f"must be {M} numbers, one per grain")
+    given = ~np.isnan(r)
+    bad = given & ~(np.isfinite(r) & (r > 0))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InputError(f"grains[{i}].radius", f"must be a positive number, got {r[i]!r}")
+    return r
+
+
+def _check_source_ids(value, M: int) -> tuple[str | int | None, ...] | None:
+    """Source ids: one string, integer or None per grain."""
+    if value is None:
+        return None
+    ids = tuple(v.item() if isinstance(v, np.integer) else v for v in value)
+    if len(ids) != M:
+        raise InputError("grains[].source_id", f"must be {M} ids, one per grain")
+    for i, v in enumerate(ids):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, str | int)):
+            raise InputError(f"grains[{i}].source_id", "must be a string or an integer")
+    return ids
+
+
+def _check_forces(value, friction: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
+    """Measured forces, ``(C,)`` (all frictionless) or ``(C, d)``; NaN where not given."""
+    if value is None:
+        return None
+    C, d = normals.shape
+    try:
+        f = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("contacts[].force", "must be numbers") from None
+    if f.shape == (C,):
+        if friction.any():
+            c = int(np.flatnonzero(friction)[0])
+            raise InputError(
+                f"contacts[{c}].force",
+                f"must be {d} numbers (a frictional contact); give forces of shape (C, d)",
+            )
+        bad = np.isinf(f)
+        if bad.any():
+            raise InputError(f"contacts[{int(np.flatnonzero(bad)[0])}].force", "must be finite")
+        return f
+    if f.shape != (C, d):
+        raise InputError("contacts[].force", f"must have shape ({C},) or ({C}, {d})")
+    nan = np.isnan(f)
+    partial = nan.any(axis=1) & ~nan.all(axis=1)
+    bad = np.isinf(f).any(axis=1) | partial
+    if bad.any():
+        raise InputError(f"contacts[{int(np.flatnonzero(bad)[0])}].force", "must be finite")
+    given = ~nan.all(axis=1)
+    fl = ~friction & given
+    if fl.any():
+        scale = float(np.max(np.abs(f[given]))) if given.any() else 0.0
+        along = np.einsum("ij,ij->i", f[fl], normals[fl])
+        off = np.linalg.norm(f[fl] - along[:, None] * normals[fl], axis=1)
+        wrong = off > FORCE_ALONG_NORMAL_RTOL * max(scale, np.finfo(float).tiny)
+        if wrong.any():
+            c = int(np.flatnonzero(fl)[np.flatnonzero(wrong)[0]])
+            raise InputError(
+                f"contacts[{c}].force",
+                "a frictionless contact's force must lie along its normal",
+            )
+    return f
+
+
 @dataclass(frozen=True, eq=False)
 class PeriodicArray:
     """An immutable periodic array of rigid grains.
@@ -75,6 +154,16 @@ class PeriodicArray:
         ``True`` for perfectly rough contacts.
     description : str
         Free text.
+    radii : array_like, shape (M,), optional
+        Radii of spheres or disks (information only; NaN where a grain has none).
+    source_ids : sequence of (str, int or None), length M, optional
+        Each grain's id in the file it was imported from (information only).
+    forces : array_like, shape (C,) or (C, d), optional
+        Measured contact forces in the sign convention of the unknown: shape
+        ``(C,)``, the number ``phi`` of each contact (``f = phi * normal``, positive
+        when compressive; every contact frictionless); shape ``(C, d)``, the force
+        ``f`` that ``g`` exerts on ``h`` (frictionless rows must lie along the
+        normal). NaN where a contact has no measured force.
 
     Raises
     ------
@@ -91,6 +180,9 @@ class PeriodicArray:
     normals: np.ndarray
     friction: np.ndarray
     description: str = ""
+    radii: np.ndarray | None = None
+    source_ids: tuple[str | int | None, ...] | None = None
+    forces: np.ndarray | None = None
     _index: dict[str, int] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -137,33 +229,45 @@ class PeriodicArray:
         off = off.astype(np.int64)
         pts = _as_float(self.points, "contacts[].point", (C, d))
         nrm = _as_float(self.normals, "contacts[].normal", (C, d))
-        for c in range(C):
-            _finite(f"contacts[{c}].point", pts[c])
-            _finite(f"contacts[{c}].normal", nrm[c])
-        for c in range(C):
-            for side in (0, 1):
-                if not 0 <= bet[c, side] < len(names):
-                    raise InputError(f"contacts[{c}].between[{side}]", "unknown grain index")
+        bad_p = ~np.all(np.isfinite(pts), axis=1)
+        bad_n = ~np.all(np.isfinite(nrm), axis=1)
+        if bad_p.any() or bad_n.any():
+            c = int(np.flatnonzero(bad_p | bad_n)[0])
+            what = "point" if bad_p[c] else "normal"
+            raise InputError(f"contacts[{c}].{what}", "must contain finite numbers (no NaN or inf)")
+        out = (bet < 0) | (bet >= len(names))
+        if out.any():
+            c, side = (int(v) for v in np.argwhere(out)[0])
+            raise InputError(f"contacts[{c}].between[{side}]", "unknown grain index")
         nn = np.linalg.norm(nrm, axis=1)
-        for c in range(C):
-            if nn[c] <= 1e-12:
+        zero = nn <= 1e-12
+        selfc = (bet[:, 0] == bet[:, 1]) & ~np.any(off, axis=1)
+        if zero.any() or selfc.any():
+            c = int(np.flatnonzero(zero | selfc)[0])
+            if zero[c]:
                 raise InputError(f"contacts[{c}].normal", "must not be the zero vector")
-            if bet[c, 0] == bet[c, 1] and not np.any(off[c]):
-                raise InputError(
-                    f"contacts[{c}]", "a grain cannot touch itself in its own cell (offset 0)"
-                )
+            raise InputError(
+                f"contacts[{c}]", "a grain cannot touch itself in its own cell (offset 0)"
+            )
         fr_raw = np.asarray(self.friction)
         if fr_raw.shape != (C,) or fr_raw.dtype != bool:
             raise InputError("contacts[].friction", f"must be {C} booleans")
         fr = fr_raw
+        unit = nrm / nn[:, None]
+        radii = _check_radii(self.radii, len(names))
+        sids = _check_source_ids(self.source_ids, len(names))
+        forces = _check_forces(self.forces, fr, unit)
         object.__setattr__(self, "lattice", _readonly(lat))
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "centers", _readonly(cen))
         object.__setattr__(self, "between", _readonly(bet))
         object.__setattr__(self, "offsets", _readonly(off))
         object.__setattr__(self, "points", _readonly(pts))
-        object.__setattr__(self, "normals", _readonly(nrm / nn[:, None]))
+        object.__setattr__(self, "normals", _readonly(unit))
         object.__setattr__(self, "friction", _readonly(fr))
+        object.__setattr__(self, "radii", None if radii is None else _readonly(radii))
+        object.__setattr__(self, "source_ids", sids)
+        object.__setattr__(self, "forces", None if forces is None else _readonly(forces))
         object.__setattr__(self, "_index", seen)
 
     # ------------------------------------------------------------------ basics
@@ -279,6 +383,36 @@ class PeriodicArray:
         dprime = float(np.mean(self.unknowns_per_contact))
         return 2.0 * self.n_equations / (self.n_grains * dprime)
 
+    @property
+    def force_vectors(self) -> np.ndarray | None:
+        """Measured force ``f`` that ``g`` exerts on ``h``, ``(C, d)``; None without forces.
+
+        NaN rows for contacts without a measured force.
+        """
+        if self.forces is None:
+            return None
+        if self.forces.ndim == 1:
+            return self.forces[:, None] * self.normals
+        return self.forces
+
+    @property
+    def normal_forces(self) -> np.ndarray | None:
+        """Measured normal force ``f . normal`` of every contact, ``(C,)``; None without forces.
+
+        Positive when compressive (``g`` pushes ``h`` away).
+        """
+        if self.forces is None:
+            return None
+        if self.forces.ndim == 1:
+            return self.forces
+        return np.einsum("ij,ij->i", self.forces, self.normals)
+
+    def _extras(self, **changes) -> dict:
+        """The optional fields as keyword arguments, with ``changes`` applied."""
+        out = {"radii": self.radii, "source_ids": self.source_ids, "forces": self.forces}
+        out.update(changes)
+        return out
+
     # ------------------------------------------------------------ transformations
     def transformed(
         self,
@@ -300,6 +434,14 @@ class PeriodicArray:
             normals=self.normals @ Q.T,
             friction=self.friction,
             description=self.description,
+            **self._extras(
+                radii=None if self.radii is None else abs(scale) * self.radii,
+                forces=(
+                    self.forces
+                    if self.forces is None or self.forces.ndim == 1
+                    else self.forces @ Q.T
+                ),
+            ),
         )
 
     def with_basis(self, U: np.ndarray) -> PeriodicArray:
@@ -319,6 +461,7 @@ class PeriodicArray:
             normals=self.normals,
             friction=self.friction,
             description=self.description,
+            **self._extras(),
         )
 
     def permuted(self, grain_perm: Sequence[int], contact_perm: Sequence[int]) -> PeriodicArray:
@@ -337,6 +480,13 @@ class PeriodicArray:
             normals=self.normals[cp],
             friction=self.friction[cp],
             description=self.description,
+            **self._extras(
+                radii=None if self.radii is None else self.radii[gp],
+                source_ids=(
+                    None if self.source_ids is None else tuple(self.source_ids[i] for i in gp)
+                ),
+                forces=None if self.forces is None else self.forces[cp],
+            ),
         )
 
     def flipped(self, contacts: Sequence[int]) -> PeriodicArray:
@@ -353,6 +503,12 @@ class PeriodicArray:
         pts[idx] = pts[idx] - self.translations[idx]
         off[idx] = -off[idx]
         nrm[idx] = -nrm[idx]
+        forces = self.forces
+        if forces is not None and forces.ndim == 2:
+            # f is the force g exerts on h; described from h it is the force h exerts
+            # on g, -f. A frictionless phi keeps its value: -phi * n = phi * (-n).
+            forces = forces.copy()
+            forces[idx] = -forces[idx]
         return PeriodicArray(
             self.lattice,
             self.names,
@@ -363,6 +519,7 @@ class PeriodicArray:
             nrm,
             self.friction,
             self.description,
+            **self._extras(forces=forces),
         )
 
     def supercell(self, S: np.ndarray) -> PeriodicArray:
@@ -410,6 +567,7 @@ class PeriodicArray:
         pts = (self.points[None, :, :] + (ts @ self.lattice)[:, None, :]).reshape(-1, d)
         nrm = np.tile(self.normals, (det, 1))
         fr = np.tile(self.friction, det)
+        reps = (det,) + (1,) * (0 if self.forces is None else self.forces.ndim - 1)
         return PeriodicArray(
             new_lat,
             names,
@@ -420,6 +578,11 @@ class PeriodicArray:
             nrm,
             fr,
             self.description,
+            **self._extras(
+                radii=None if self.radii is None else np.tile(self.radii, det),
+                source_ids=None if self.source_ids is None else self.source_ids * det,
+                forces=None if self.forces is None else np.tile(self.forces, reps),
+            ),
         )
 
 

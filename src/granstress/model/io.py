@@ -87,31 +87,49 @@ def array_to_dict(array: PeriodicArray) -> dict:
         Plain lists, ``int``, ``float``, ``bool`` and ``str`` only; reading it back
         with :func:`array_from_dict` gives an equal array.
     """
+    radii = array.radii
+    sids = array.source_ids
+    grains = []
+    for i, (n, c) in enumerate(zip(array.names, array.centers, strict=True)):
+        grain: dict[str, Any] = {"name": n, "center": c.tolist()}
+        if radii is not None and not math.isnan(radii[i]):
+            grain["radius"] = float(radii[i])
+        if sids is not None and sids[i] is not None:
+            grain["source_id"] = sids[i]
+        grains.append(grain)
+    forces = array.forces
+    phis = array.normal_forces
+    contacts = []
+    for c, ((g, h), o, p, n, f) in enumerate(
+        zip(
+            array.between,
+            array.offsets,
+            array.points,
+            array.normals,
+            array.friction,
+            strict=True,
+        )
+    ):
+        con: dict[str, Any] = {
+            "between": [array.names[g], array.names[h]],
+            "offset": [int(v) for v in o],
+            "point": p.tolist(),
+            "normal": n.tolist(),
+            "friction": bool(f),
+        }
+        if forces is not None:
+            if f:
+                if not np.isnan(forces[c]).any():
+                    con["force"] = forces[c].tolist()
+            elif not math.isnan(phis[c]):
+                con["force"] = float(phis[c])
+        contacts.append(con)
     return {
         "description": array.description,
         "dimension": array.dimension,
         "lattice": array.lattice.tolist(),
-        "grains": [
-            {"name": n, "center": c.tolist()}
-            for n, c in zip(array.names, array.centers, strict=True)
-        ],
-        "contacts": [
-            {
-                "between": [array.names[g], array.names[h]],
-                "offset": [int(v) for v in o],
-                "point": p.tolist(),
-                "normal": n.tolist(),
-                "friction": bool(f),
-            }
-            for (g, h), o, p, n, f in zip(
-                array.between,
-                array.offsets,
-                array.points,
-                array.normals,
-                array.friction,
-                strict=True,
-            )
-        ],
+        "grains": grains,
+        "contacts": contacts,
     }
 
 
@@ -407,6 +425,22 @@ def _build(doc: _ArrayDoc) -> PeriodicArray:
         g, h, normals[c] = _check_contact(f"contacts[{c}]", con, index, d)
         between[c] = (g, h)
     _check_listed_once(doc.contacts, between, lattice, scale)
+    radii = None
+    if any(g.radius is not None for g in doc.grains):
+        radii = np.array([np.nan if g.radius is None else g.radius for g in doc.grains])
+    source_ids = None
+    if any(g.source_id is not None for g in doc.grains):
+        source_ids = tuple(g.source_id for g in doc.grains)
+    forces = None
+    if any(con.force is not None for con in doc.contacts):
+        if not any(con.friction for con in doc.contacts):
+            forces = np.array([np.nan if con.force is None else con.force for con in doc.contacts])
+        else:
+            forces = np.full((C, d), np.nan)
+            for c, con in enumerate(doc.contacts):
+                if con.force is None:
+                    continue
+                forces[c] = con.force if con.friction else con.force * normals[c]
     try:
         return PeriodicArray(
             lattice=lattice,
@@ -418,6 +452,9 @@ def _build(doc: _ArrayDoc) -> PeriodicArray:
             normals=normals,
             friction=np.array([con.friction for con in doc.contacts], dtype=bool),
             description=doc.description,
+            radii=radii,
+            source_ids=source_ids,
+            forces=forces,
         )
     except InputError as exc:  # the model's own (coarser) checks
         raise _fail(exc.field, exc.message) from exc
