@@ -70,7 +70,7 @@ def _check_radii(value, M: int) -> np.ndarray | None:
     bad = given & ~(np.isfinite(r) & (r > 0))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise InputError(f"grains[{i}].radius", f"must be a positive number, got {r[i]!r}")
+        raise InputError(f"grains[{i}].radius", f"must be a positive number, got {float(r[i])!r}")
     return r
 
 
