@@ -1,22 +1,21 @@
 """Figures of the report: a matplotlib figure rendered into a report :class:`Figure`.
 
-The drawing is in :mod:`granstress.plot.figures`; this module turns a finished
-figure into PNG bytes held by :class:`~granstress.report.core.Figure`.
-:func:`new_figure` and :func:`style` are the plot layer's, named here for
-:mod:`granstress.report.sections.transmission`, which draws its own axes.
+The drawing is in the plot layer (:mod:`granstress.plot.figures`,
+:mod:`granstress.plot.slabs`, ...); the sections call it and this module turns the
+finished figure into PNG bytes held by :class:`~granstress.report.core.Figure`.
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from granstress.plot.figures import new_figure, style, to_png
+from granstress.plot.figures import to_png
 from granstress.report.core import Figure
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure as MplFigure
 
-__all__ = ["make", "new_figure", "style"]
+__all__ = ["make"]
 
 
 def make(name: str, caption: str, fig: MplFigure) -> Figure:

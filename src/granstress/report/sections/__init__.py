@@ -68,9 +68,9 @@ SECTIONS: tuple[SectionSpec, ...] = (
     SectionSpec(
         "transmission",
         "Stress transmission: point-loaded slabs, rays and slab modes",
-        transmission.TRANSMISSION_PAPER,
+        transmission.PAPER,
         transmission.REQUIRES,
-        transmission.compute_transmission,
+        transmission.compute,
     ),
     SectionSpec(
         "mohr",
