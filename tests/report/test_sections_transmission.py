@@ -105,3 +105,13 @@ def test_a_wrong_expected_class_fails_its_check(small_dl):
 def test_the_figures_of_a_slab_keep_their_names(small_dl):
     assert T.network_figure(small_dl).name == "network-dl"
     assert T.profile_figure(small_dl).name == "profiles-dl"
+
+
+def test_a_full_run_draws_a_slab_of_the_figure_size():
+    case = next(c for c in T.cases(Settings()) if c.key == "gl")
+    assert case.size == (480, 240) and case.figure_size == (60, 30)
+    t = T.transmit(replace(case, size=(30, 12), figure_size=(16, 8)), Settings())
+    assert (t.response.slab.width[0], t.response.slab.depth) == (30, 12)
+    assert (t.figure_response.slab.width[0], t.figure_response.slab.depth) == (16, 8)
+    assert len(t.modes.dispersion.q) == 121
+    assert all(c.passed for c in T.slab_checks(t) + T.mode_checks(t))
