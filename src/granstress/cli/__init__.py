@@ -1,17 +1,55 @@
 """Command-line interface: a thin layer over the library.
 
 Each sub-command lives in its own module exposing ``register(subparsers)``, which
-adds a parser whose ``func(args) -> int`` runs the command. Errors of the
-:class:`~granstress.core.errors.GranstressError` family become a one-line message on
-standard error and exit code 2; nothing is written to standard output then.
+adds a parser whose ``func(args) -> int`` runs the command.
+
+:func:`main` is the only place that turns failures into exit codes, each with a
+one-line message on standard error and never a traceback:
+
+* 2: bad input (a :class:`~granstress.core.errors.GranstressError`, a usage error);
+* 1: an environment failure: a full disk, a closed or full standard output
+  (:class:`~granstress.cli.output.OutputError`), not enough memory, any other
+  operating-system error, or an unexpected internal error (``GRANSTRESS_DEBUG=1``
+  shows its traceback);
+* 130: interrupted (SIGINT, also during start-up); 143 and 129: SIGTERM and SIGHUP,
+  after removing what the command had begun to write.
+
+Numpy's floating-point warnings are never printed: the commands check their results
+for overflow themselves.
 """
 
 from __future__ import annotations
 
-import argparse
+import os
+import signal
 import sys
 
-from granstress.core.errors import GranstressError
+
+# Installed before anything heavy is imported (this module imports numpy only inside
+# main()): an interrupt during start-up prints one line and exits 130.
+def _interrupted_at_startup(signum, frame) -> None:  # pragma: no cover - exits
+    try:
+        os.write(2, b"granstress: interrupted\n")
+    except OSError:
+        pass
+    os._exit(130)
+
+
+def _is_console() -> bool:
+    """Whether this process is the ``granstress`` console script or ``python -m granstress``."""
+    main_mod = sys.modules.get("__main__")
+    spec = getattr(main_mod, "__spec__", None)
+    if getattr(spec, "name", None) in ("granstress.__main__", "granstress.cli.__main__"):
+        return True
+    return os.path.basename(sys.argv[0] if sys.argv else "").startswith("granstress")
+
+
+if _is_console() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+    signal.signal(signal.SIGINT, _interrupted_at_startup)
+
+import argparse  # noqa: E402
+
+from granstress.core.errors import GranstressError  # noqa: E402
 
 #: Sub-commands and the modules that define them, in the order shown by
 #: ``granstress --help`` (``import`` is a Python keyword, hence ``importer``).
@@ -26,6 +64,17 @@ COMMANDS = (
     ("ensemble", "ensemble"),
     ("reproduce", "reproduce"),
 )
+
+#: Exit codes of the signals that end a command (128 + signal number).
+SIGNAL_EXIT = {signal.SIGTERM: 143, signal.SIGHUP: 129}
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived: unwinds the command so that its clean-up runs."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
 
 
 class _Parser(argparse.ArgumentParser):
@@ -59,22 +108,170 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``granstress`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help(sys.stderr)
-        return 2
+class _ClosedStream:
+    """Standard output when it was closed at start-up: every write fails (EBADF)."""
+
+    encoding = "utf-8"
+    errors = "strict"
+
+    def write(self, text: str) -> int:
+        raise OSError(9, "standard output is closed")
+
+    def flush(self) -> None:
+        return None
+
+    def isatty(self) -> bool:
+        return False
+
+    def fileno(self) -> int:
+        raise OSError(9, "standard output is closed")
+
+
+def _guard_std_streams() -> None:
+    """Closed descriptors 0-2 get ``/dev/null`` (so no file the command opens takes
+    their number); a closed standard output is remembered and every write to it fails;
+    lone surrogates in text output are escaped instead of failing."""
+    from granstress.cli import output
+
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            new = os.open(os.devnull, os.O_RDWR)
+            if new != fd:
+                os.dup2(new, fd)
+                os.close(new)
+            if fd == 1:
+                output.mark_stdout_closed()
+                sys.stdout = _ClosedStream()  # type: ignore[assignment]
+            elif fd == 2:
+                sys.stderr = open(os.devnull, "w")  # noqa: SIM115
+    for stream in (sys.stdout, sys.stderr):
+        reconf = getattr(stream, "reconfigure", None)
+        if reconf is not None:
+            try:
+                reconf(errors="backslashreplace")
+            except (ValueError, OSError):
+                pass
+
+
+def _say(text: str) -> None:
+    from granstress.cli.output import safe_text
+
     try:
-        return int(args.func(args) or 0)
-    except GranstressError as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"granstress: error: {msg}", file=sys.stderr)
-        return 2
+        print(f"granstress: {safe_text(text)}", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc)
+    return text.splitlines()[0] if text.strip() else type(exc).__name__
+
+
+def _os_error(exc: OSError) -> str:
+    from granstress.cli.output import stdout_error
+
+    if isinstance(exc, BrokenPipeError) or exc.filename is None:
+        # a write without a file name is a write to standard output or error
+        return str(stdout_error(exc))
+    what = exc.strerror or type(exc).__name__
+    return f"{what}: {exc.filename}"
+
+
+def _install_signals() -> dict:
+    """SIGINT raises KeyboardInterrupt, SIGTERM and SIGHUP raise :class:`Terminated`
+    (main thread only; a signal ignored by the parent, as under ``nohup``, stays
+    ignored); returns the previous handlers."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+
+    def terminate(signum, frame):
+        raise Terminated(signum)
+
+    old = {}
+    for sig, handler in (
+        (signal.SIGINT, signal.default_int_handler),
+        (signal.SIGTERM, terminate),
+        (signal.SIGHUP, terminate),
+    ):
+        if signal.getsignal(sig) is signal.SIG_IGN:  # nohup, background jobs: keep ignoring
+            continue
+        old[sig] = signal.signal(sig, handler)
+    return old
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``granstress`` console script.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code (see the module docstring).
+    """
+    old = _install_signals()
+    try:
+        return _main(argv)
     except KeyboardInterrupt:
-        print("granstress: interrupted", file=sys.stderr)
+        _say("interrupted")
         return 130
+    except Terminated as exc:
+        _say("terminated")
+        return SIGNAL_EXIT.get(exc.signum, 128 + exc.signum)
+    finally:
+        for sig, handler in old.items():
+            if handler is not None:
+                signal.signal(sig, handler)
+
+
+def _main(argv: list[str] | None) -> int:
+    import warnings
+
+    _guard_std_streams()
+    import numpy as np
+
+    from granstress.cli.output import silence_stdout
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        try:
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if not getattr(args, "func", None):
+                parser.print_help(sys.stderr)
+                return 2
+            rc = int(args.func(args) or 0)
+            if sys.stdout is not None:
+                sys.stdout.flush()
+            return rc
+        except GranstressError as exc:
+            _say(f"error: {_first_line(exc)}")
+            return int(getattr(exc, "exit_code", 2))
+        except MemoryError as exc:
+            _say(f"error: not enough memory ({_first_line(exc)})")
+            return 1
+        except OSError as exc:
+            silence_stdout()
+            _say(f"error: {_os_error(exc)}")
+            return 1
+        except RecursionError as exc:
+            _say(f"error: input too deeply nested ({_first_line(exc)})")
+            return 2
+        except Exception as exc:
+            if os.environ.get("GRANSTRESS_DEBUG"):
+                raise
+            _say(
+                f"error: internal error ({type(exc).__name__}: {_first_line(exc)}); "
+                "GRANSTRESS_DEBUG=1 shows the traceback"
+            )
+            return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

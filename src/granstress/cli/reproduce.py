@@ -2,7 +2,10 @@
 
 Writes ``DIR/report.html`` (self-contained), ``DIR/report.md`` with
 ``DIR/figures/*.png`` and ``DIR/results.json``. Exit code 0 when every section
-passes, 1 when some claim fails (the report is still written), 2 on bad input.
+passes, 1 when some claim fails (the report is still written) or the report cannot be
+written (full disk), 2 on bad input (an unsafe or foreign ``--out``), 130 on SIGINT,
+143 on SIGTERM and 129 on SIGHUP (the hidden temporary folder is removed; a previous
+report stays as it was). See :mod:`granstress.report.runner` for the safety rules.
 """
 
 from __future__ import annotations
@@ -35,8 +38,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out",
         metavar="DIR",
         default="granstress-report",
-        help="report folder (default: ./granstress-report); replaced if it holds a "
-        "previous report, refused if it holds anything else",
+        help="report folder (default: ./granstress-report); written if it is new or "
+        "empty, replaced if it holds a previous report and nothing else, refused otherwise "
+        "(also '', '.', '/', the home folder and folders holding the current one)",
     )
     p.add_argument("--quick", action="store_true", help="smaller ensembles and slabs (under 30 s)")
     p.add_argument(

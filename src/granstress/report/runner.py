@@ -1,29 +1,40 @@
 """Running the report: sections in order, progress on standard error, atomic output.
 
 :func:`build_report` computes every section, renders ``report.html``,
-``report.md``, ``figures/*.png`` and ``results.json`` into a temporary folder next
-to the destination and moves it into place only at the end, so an interrupted or
-failed run never leaves a half-written report. An existing destination is replaced
-only if it is empty or holds a previous report (a ``results.json`` written by
-``granstress reproduce``); anything else is refused.
+``report.md``, ``figures/*.png`` and ``results.json`` into a hidden temporary folder
+next to the destination (``.DIR.tmp-XXXX``) and moves it into place only at the end,
+so an interrupted, terminated or failed run never leaves a half-written report nor
+its temporary folder.
+
+The destination is checked twice: before the run and again at the moment of the
+move (another program may have created it meanwhile). It is written only if it is
+missing, an empty folder (the report's files are moved into it) or a previous report
+of ours (``results.json`` written by ``granstress reproduce`` and nothing but the
+report's files); anything else is refused and never removed. Paths that must never be
+replaced are refused outright: an empty path, the current folder or a folder above
+it, ``/``, the home folder or a folder above it, special file systems and paths
+below a file.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import os
 import platform
 import shutil
+import signal
 import sys
 import tempfile
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from granstress.core.errors import InputError
+from granstress.core.errors import GranstressError, InputError
 from granstress.report import sections as registry
 from granstress.report.core import (
     GENERATOR_TAG,
@@ -145,24 +156,131 @@ class _Progress:
             self._bar.stop()
 
 
-def _check_destination(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise InputError("--out", f"{out} exists and is not a folder")
-    if out.is_dir():
-        entries = list(out.iterdir())
-        if not entries:
-            return
-        res = out / "results.json"
+class ReportWriteError(GranstressError):
+    """The report could not be written (full disk, permissions): exit code 1."""
+
+    exit_code = 1
+
+
+#: What a report folder holds: these entries, ``figures/`` holding PNG files only.
+REPORT_ENTRIES = frozenset({"report.html", "report.md", "results.json", "figures"})
+
+#: Folders of special file systems where no report is written.
+SPECIAL_ROOTS = ("/proc", "/sys", "/dev")
+
+
+def _shown(path: Path | str) -> str:
+    return str(path).encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+def not_a_report(folder: Path) -> str | None:
+    """Why ``folder`` is not a granstress report that may be replaced (None: it is one).
+
+    A report of ours holds ``results.json`` written by ``granstress reproduce``, and
+    nothing but ``report.html``, ``report.md``, ``results.json`` and ``figures/*.png``;
+    anything else (a note of the user, a sub-folder) makes it someone else's folder.
+    """
+    try:
+        entries = {e.name: e for e in os.scandir(folder)}
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc})"
+    extra = sorted(set(entries) - REPORT_ENTRIES)
+    if extra:
+        shown = ", ".join(_shown(n) for n in extra[:3]) + (", ..." if len(extra) > 3 else "")
+        return f"holds files that are not part of a granstress report ({shown})"
+    res = entries.get("results.json")
+    try:
+        ok = res is not None and res.is_file(follow_symlinks=False)
+        doc = json.loads(Path(res.path).read_text(encoding="utf-8")) if ok else None
+        ok = ok and isinstance(doc, dict) and doc.get("generator") == GENERATOR_TAG
+    except (OSError, ValueError):
+        ok = False
+    if not ok:
+        return "does not hold a granstress report"
+    figs = entries.get("figures")
+    if figs is not None:
+        if not figs.is_dir(follow_symlinks=False):
+            return "holds a 'figures' that is not a folder"
         try:
-            doc = json.loads(res.read_text(encoding="utf-8"))
-            ok = isinstance(doc, dict) and doc.get("generator") == GENERATOR_TAG
-        except (OSError, ValueError):
-            ok = False
-        if not ok:
-            raise InputError(
-                "--out",
-                f"{out} exists and does not hold a granstress report; choose another folder",
-            )
+            bad = [
+                e.name
+                for e in os.scandir(figs.path)
+                if not (e.name.endswith(".png") and e.is_file(follow_symlinks=False))
+            ]
+        except OSError as exc:
+            return f"cannot be read ({exc.strerror or exc})"
+        if bad:
+            return f"holds files that are not part of a granstress report (figures/{bad[0]})"
+    for name in ("report.html", "report.md", "results.json"):
+        e = entries.get(name)
+        if e is not None and not e.is_file(follow_symlinks=False):
+            return f"holds a {name!r} that is not a regular file"
+    return None
+
+
+def _is_empty_dir(path: Path) -> bool:
+    try:
+        with os.scandir(path) as it:
+            return next(it, None) is None
+    except OSError:
+        return False
+
+
+def check_destination_path(out: str | os.PathLike[str]) -> Path:
+    """The absolute report folder for ``--out``, or an InputError for a path that must
+    never be replaced: empty, the current folder or one above it, ``/``, the home
+    folder or one above it, a special file system, or below a file.
+
+    Parameters
+    ----------
+    out : path-like
+
+    Returns
+    -------
+    Path
+        Absolute, with ``~`` expanded.
+
+    Raises
+    ------
+    InputError
+    """
+    text = os.fspath(out)
+    if not text.strip():
+        raise InputError("--out", "must not be empty (name the report folder)")
+    if "\0" in text:
+        raise InputError("--out", "must not contain a NUL character")
+    path = Path(os.path.abspath(Path(text).expanduser()))
+    real = Path(os.path.realpath(path))
+    cwd = Path(os.path.realpath(os.getcwd()))
+    home = Path(os.path.realpath(Path("~").expanduser()))
+    if real == Path(real.anchor):
+        raise InputError("--out", f"refusing to replace the root folder {_shown(real)}")
+    if real == cwd or real in cwd.parents:
+        raise InputError(
+            "--out", f"{_shown(text)!r} is the current folder or holds it; name a new folder"
+        )
+    if real == home or real in home.parents:
+        raise InputError(
+            "--out", f"{_shown(text)!r} is the home folder or holds it; name a new folder"
+        )
+    for root in SPECIAL_ROOTS:
+        if str(real) == root or str(real).startswith(root + os.sep):
+            raise InputError("--out", f"cannot write under {root} (a special file system)")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InputError("--out", f"{_shown(parent)} is a file, not a folder")
+            break
+    return path
+
+
+def _check_destination(out: Path) -> None:
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        raise InputError("--out", f"{_shown(out)} exists and is not a folder")
+    if out.is_dir() and not _is_empty_dir(out):
+        why = not_a_report(out)
+        if why is not None:
+            raise InputError("--out", f"{_shown(out)} exists and {why}; choose another folder")
 
 
 def _environment() -> dict[str, str]:
@@ -231,16 +349,20 @@ def build_report(
         raise InputError("--seed", f"must be a non-negative integer, got {seed!r}")
     if specs is None:
         specs = registry.SECTIONS
-    out = Path(out).expanduser().absolute()
+    out = check_destination_path(out)
     _check_destination(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     settings = Settings(quick=quick, seed=seed)
     t0 = time.perf_counter()
-    bar = _Progress(len(specs) + 1, enabled=progress)
-    sections: list[Section] = []
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    created: list[Path] = []
+    tmp: Path | None = None
+    bar = None
     try:
+        with _signals_blocked():
+            created = _make_parents(out.parent)
+            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
         tmp.chmod(0o777 & ~_umask())
+        bar = _Progress(len(specs) + 1, enabled=progress)
+        sections: list[Section] = []
         for spec in specs:
             bar.start(spec.title)
             sec = run_section(spec, settings)
@@ -259,14 +381,28 @@ def build_report(
             seconds=time.perf_counter() - t0,
             environment=_environment(),
         )
-        write_report(tmp, sections, info)
-        _move_into_place(tmp, out)
-        bar.finish("writing the report", str(out), time.perf_counter() - t1)
+        try:
+            write_report(tmp, sections, info)
+        except OSError as exc:
+            raise ReportWriteError(
+                f"--out: cannot write the report beside {_shown(out)}: {exc.strerror or exc}"
+            ) from None
+        with _signals_blocked():
+            _move_into_place(tmp, out)
+            tmp = None
+            created = []
+        bar.finish("writing the report", _shown(out), time.perf_counter() - t1)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        with _signals_blocked():
+            if tmp is not None:
+                shutil.rmtree(tmp, ignore_errors=True)
+            for folder in reversed(created):
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
         raise
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
     return ReportResult(out, sections, time.perf_counter() - t0)
 
 
@@ -276,18 +412,163 @@ def _umask() -> int:
     return mask
 
 
-def _move_into_place(tmp: Path, out: Path) -> None:
-    """Replace ``out`` by ``tmp`` (renames on the same file system)."""
-    old = None
-    if out.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-        old.rmdir()
-        os.replace(out, old)
+@contextlib.contextmanager
+def _signals_blocked() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP while a folder is created, moved or removed, so
+    that a signal cannot leave it half-done; they are delivered right after."""
+    sigs = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
     try:
-        os.replace(tmp, out)
-    except BaseException:
-        if old is not None:
-            os.replace(old, out)
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    except (AttributeError, OSError, ValueError):  # pragma: no cover - not POSIX
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _make_parents(folder: Path) -> list[Path]:
+    """Create ``folder`` and its missing parents; returns those created (outermost first)."""
+    missing = []
+    p = folder
+    while not p.exists():
+        missing.append(p)
+        p = p.parent
+    made = []
+    try:
+        for m in reversed(missing):
+            m.mkdir()
+            made.append(m)
+    except OSError as exc:
+        for m in reversed(made):
+            with contextlib.suppress(OSError):
+                m.rmdir()
+        why = exc.strerror or exc
+        raise InputError("--out", f"cannot create {_shown(folder)}: {why}") from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError("--out", f"cannot write in {_shown(folder)}: permission denied")
+    return made
+
+
+_RENAME_NOREPLACE = 1
+
+
+def _rename_noreplace(src: Path, dst: Path) -> None:
+    """Rename ``src`` to ``dst`` only if ``dst`` does not exist (atomically where the
+    kernel offers ``renameat2(RENAME_NOREPLACE)``).
+
+    Raises
+    ------
+    FileExistsError
+        ``dst`` exists.
+    """
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (AttributeError, OSError):  # pragma: no cover - no renameat2
+        fn = None
+    if fn is not None:
+        at_fdcwd = -100
+        rc = fn(at_fdcwd, os.fsencode(src), at_fdcwd, os.fsencode(dst), _RENAME_NOREPLACE)
+        if rc == 0:
+            return
+        err = ctypes.get_errno()
+        if err not in (errno.ENOSYS, errno.EINVAL):
+            raise OSError(err, os.strerror(err), str(dst))
+    # fallback (file systems without RENAME_NOREPLACE): rename refuses a non-empty dst
+    if os.path.lexists(dst):
+        raise FileExistsError(errno.EEXIST, os.strerror(errno.EEXIST), str(dst))
+    os.rename(src, dst)
+
+
+def _remove_report(folder: Path) -> None:
+    """Remove a report folder of ours entry by entry (never anything else in it)."""
+    figs = folder / "figures"
+    if figs.is_dir():
+        for e in os.scandir(figs):
+            if e.name.endswith(".png") and e.is_file(follow_symlinks=False):
+                with contextlib.suppress(OSError):
+                    os.unlink(e.path)
+        with contextlib.suppress(OSError):
+            figs.rmdir()
+    for name in ("report.html", "report.md", "results.json"):
+        with contextlib.suppress(FileNotFoundError):
+            (folder / name).unlink()
+    try:
+        folder.rmdir()
+    except OSError:
+        print(
+            f"granstress: warning: the previous report was kept at {_shown(folder)} "
+            "(something else was written into it)",
+            file=sys.stderr,
+        )
+
+
+def _refuse(out: Path, why: str) -> InputError:
+    return InputError(
+        "--out", f"{_shown(out)} {why}; the report was not written (choose another folder)"
+    )
+
+
+def _move_into_place(tmp: Path, out: Path) -> None:
+    """Put the finished report ``tmp`` at ``out``, checking ``out`` again now.
+
+    * ``out`` missing: ``tmp`` is renamed to it (never over something that appears).
+    * ``out`` an empty folder: the report's entries are moved into it.
+    * ``out`` a previous report of ours: it is moved aside, checked again, replaced,
+      then removed entry by entry.
+    * anything else (a file, a folder of someone else, also one that appeared while the
+      report was being made): refused; nothing is removed.
+    """
+    try:
+        _rename_noreplace(tmp, out)
+        return
+    except FileExistsError:
+        pass
+    except OSError as exc:
+        if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY):
+            raise ReportWriteError(
+                f"--out: cannot move the report to {_shown(out)}: {exc.strerror or exc}"
+            ) from None
+    if out.is_symlink() or not out.is_dir():
+        raise _refuse(out, "exists and is not a folder")
+    if _is_empty_dir(out):
+        moved: list[str] = []
+        try:
+            for name in sorted(os.listdir(tmp)):
+                _rename_noreplace(tmp / name, out / name)
+                moved.append(name)
+        except OSError:
+            for name in moved:
+                with contextlib.suppress(OSError):
+                    _rename_noreplace(out / name, tmp / name)
+            raise _refuse(out, "was written to while the report was moved into it") from None
+        tmp.rmdir()
+        return
+    why = not_a_report(out)
+    if why is not None:
+        raise _refuse(out, f"exists and {why}")
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+    old.rmdir()
+    try:
+        _rename_noreplace(out, old)
+    except OSError:
+        raise _refuse(out, "changed while the report was moved into place") from None
+    why = not_a_report(old)
+    if why is not None:  # replaced between the check and the move: put it back
+        _rename_noreplace(old, out)
+        raise _refuse(out, f"exists and {why}")
+    try:
+        _rename_noreplace(tmp, out)
+    except OSError:
+        try:
+            _rename_noreplace(old, out)
+        except OSError:
+            raise _refuse(
+                out, f"appeared while the report was moved; the previous report is at {old}"
+            ) from None
+        raise _refuse(out, "appeared while the report was moved into place") from None
+    _remove_report(old)
