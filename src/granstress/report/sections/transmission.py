@@ -399,8 +399,8 @@ class StabilitySurvey:
         return [r for r in self.rows if r.array.startswith("honeycomb")]
 
 
-def _random_triangular(st: Settings) -> tuple[StabilityRow, int, float, Any]:
-    """Row, growing count, worst |lambda| and first unstable example of the random arrays."""
+def _random_triangular(st: Settings) -> StabilitySurvey:
+    """The survey of the random aspherical triangular arrays alone (one row)."""
     n = st.n(6, 60)
     grow, worst, example = 0, 0.0, None
     for seed in st.seeds(80, n):
@@ -415,13 +415,12 @@ def _random_triangular(st: Settings) -> tuple[StabilityRow, int, float, Any]:
     row = StabilityRow(
         f"random aspherical triangular ({n} seeds)", "GL", "(1, 0)", f"{grow} of {n}", worst
     )
-    return row, grow, worst, example
+    return StabilitySurvey(n, grow, worst, [row], example)
 
 
-def stability(st: Settings) -> StabilitySurvey:
-    """Do the slab modes of random triangular arrays and displaced honeycombs grow?"""
-    row, grow, worst, example = _random_triangular(st)
-    rows = [row]
+def _honeycomb_rows(st: Settings) -> list[StabilityRow]:
+    """Two honeycombs with a displaced intracell contact, cut along (1, 0) and (1, 1)."""
+    rows = []
     for c in ((0.08, 0.03), (0.2, 0.1)):
         arr = generators.GENERATORS["honeycomb"](c=c)
         for layer in ((1, 0), (1, 1)):
@@ -436,7 +435,13 @@ def stability(st: Settings) -> StabilitySurvey:
                     float(np.nanmax(np.abs(disp.lam))),
                 )
             )
-    return StabilitySurvey(st.n(6, 60), grow, worst, rows, example)
+    return rows
+
+
+def stability(st: Settings) -> StabilitySurvey:
+    """Do the slab modes of random triangular arrays and displaced honeycombs grow?"""
+    survey = _random_triangular(st)
+    return replace(survey, rows=survey.rows + _honeycomb_rows(st))
 
 
 # ------------------------------------------------------------------- checks
