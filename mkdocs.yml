@@ -47,6 +47,7 @@ nav:
   - File format and JSON output: format.md
   - The contract: contract.md
   - Stress transmission: transmission.md
+  - Ensembles of disordered arrays: ensembles.md
   - Paper vs engine: paper-vs-engine.md
   - Benchmarks: benchmarks.md
   # One page per layer, in import order. Each renders its subpackage with every
@@ -57,6 +58,7 @@ nav:
       - model: api/model.md
       - periodic: api/periodic.md
       - transmission: api/transmission.md
+      - ensembles: api/ensembles.md
       - plot: api/plot.md
       - report: api/report.md
       - cli: api/cli.md

@@ -53,12 +53,24 @@ def test_every_command_has_a_section() -> None:
     assert set(cli_sections()) == set(COMMANDS)
 
 
+def actions(parser: argparse.ArgumentParser) -> list[argparse.Action]:
+    """The parser's actions and, for a command with its own sub-commands
+    (``ensemble run``), theirs: all documented in the command's one section."""
+    out = []
+    for action in parser._actions:
+        out.append(action)
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                out += actions(sub)
+    return out
+
+
 @pytest.mark.parametrize("command", COMMANDS)
 def test_every_option_is_documented(command: str) -> None:
     section = cli_sections()[command]
     rows = [line for line in section.splitlines() if line.startswith("| `")]
     missing = []
-    for action in subparsers()[command]._actions:
+    for action in actions(subparsers()[command]):
         if isinstance(action, argparse._HelpAction):
             continue
         names = action.option_strings or [action.metavar or action.dest.upper()]

@@ -1,0 +1,60 @@
+"""granstress.ensembles.runner on Dask: determinism across worker counts, resume, clusters."""
+
+from __future__ import annotations
+
+import pytest
+from distributed import LocalCluster
+from ensemblespecs import TINY, TINY_TOTAL, contents
+
+from granstress.ensembles import realisation as R
+from granstress.ensembles.runner import run
+from granstress.ensembles.spec import parse_spec
+from granstress.ensembles.store import Store
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return parse_spec(TINY)
+
+
+@pytest.fixture(scope="module")
+def one_worker(tmp_path_factory, spec):
+    path = tmp_path_factory.mktemp("one") / "store"
+    res = run(spec, path, workers=1, progress=False)
+    assert (res.total, res.computed, res.skipped, res.lost) == (TINY_TOTAL, TINY_TOTAL, 0, 0)
+    return path
+
+
+def test_one_and_two_workers_store_the_same_rows(tmp_path, spec, one_worker):
+    # two workers, and half of the realisations already stored (a resumed run)
+    st = Store(tmp_path / "two")
+    st.open(spec, TINY_TOTAL)
+    for task in R.tasks(spec)[::2]:
+        st.write(R.compute(task))
+    res = run(spec, st, workers=2, progress=False)
+    assert (res.skipped, res.computed, res.workers) == (TINY_TOTAL // 2, TINY_TOTAL // 2, 2)
+    a, b = contents(one_worker), contents(st)
+    assert len(a) == TINY_TOTAL and a == b
+    assert {r["class"] for r in a} == {"GL"}
+    # nothing left to do: no cluster is started
+    again = run(spec, st, workers=2, progress=False)
+    assert (again.computed, again.skipped, again.workers) == (0, TINY_TOTAL, 0)
+
+
+def test_a_separately_started_scheduler(tmp_path, spec, one_worker):
+    with LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        res = run(spec, tmp_path / "remote", scheduler=cluster.scheduler_address, progress=False)
+    assert (res.computed, res.workers) == (TINY_TOTAL, 1)
+    assert contents(tmp_path / "remote") == contents(one_worker)
+
+
+def test_workers_and_scheduler_are_exclusive(tmp_path, spec):
+    from granstress.core.errors import InputError
+
+    with pytest.raises(InputError) as exc:
+        run(spec, tmp_path / "x", workers=2, scheduler="tcp://127.0.0.1:9", progress=False)
+    assert exc.value.field == "--workers"
+    with pytest.raises(InputError):
+        run(spec, tmp_path / "x", workers=0, progress=False)
