@@ -39,7 +39,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import scipy.sparse as sp
@@ -738,6 +738,38 @@ def box_for_fraction(radii: np.ndarray, dimension: int, phi: float) -> float:
     return float((np.sum(grain_volumes(radii, dimension)) / phi) ** (1.0 / dimension))
 
 
+def initial_state(
+    dimension: int,
+    grains: int,
+    pressure: float,
+    law: str,
+    polydispersity: float = DEFAULT_POLYDISPERSITY,
+    seed: int = 0,
+    fraction: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Radii, random positions and box of the protocol's first state.
+
+    The packing fraction is the first guess ``phi_J + (p / c)**(1/(alpha-1))``
+    (:data:`JAMMING_FRACTION`, :data:`PRESSURE_PREFACTOR`) unless ``fraction`` is given.
+
+    Returns
+    -------
+    radii : ndarray, shape (N,)
+    positions : ndarray, shape (N, d)
+        Uniform in the box (seeded by ``seed``).
+    box : float
+    """
+    d = dimension
+    alpha = law_exponent(law)
+    radii = bidisperse_radii(int(grains), polydispersity)
+    if fraction is None:
+        key = (law, d)
+        fraction = JAMMING_FRACTION[d] + (pressure / PRESSURE_PREFACTOR[key]) ** (1 / (alpha - 1))
+    L = box_for_fraction(radii, d, fraction)
+    x = np.random.default_rng(seed).uniform(0.0, L, size=(int(grains), d))
+    return radii, x, L
+
+
 def jam(
     dimension: int,
     grains: int,
@@ -794,16 +826,111 @@ def jam(
     _check_inputs(dimension, grains, pressure, polydispersity, pressure_rtol)
     alpha = law_exponent(law)
     d = dimension
-    radii = bidisperse_radii(int(grains), polydispersity)
-    vol = float(np.sum(grain_volumes(radii, d)))
     if start is None:
-        rng = np.random.default_rng(seed)
-        phi0 = JAMMING_FRACTION[d] + (pressure / PRESSURE_PREFACTOR[law, d]) ** (1 / (alpha - 1))
-        L = box_for_fraction(radii, d, phi0)
-        x = rng.uniform(0.0, L, size=(grains, d))
+        radii, x, L = initial_state(d, int(grains), pressure, law, polydispersity, seed)
     else:
+        radii = bidisperse_radii(int(grains), polydispersity)
         x, L = np.array(start[0], dtype=float), float(start[1])
     system = SoftDisks(radii, L, alpha, d)
+    engine = _NumpyEngine(system, x, coarse_ftol)
+    k, iterations, residual = pressure_search(
+        engine, pressure, alpha, pressure_rtol, max_minimisations, progress, d
+    )
+    return _result(
+        system,
+        engine.x,
+        residual,
+        pressure,
+        iterations,
+        k,
+        law,
+        seed,
+        polydispersity,
+        time.perf_counter() - t0,
+    )
+
+
+class PressureEngine(Protocol):
+    """What :func:`pressure_search` needs from a minimiser (numpy or LAMMPS)."""
+
+    def minimise(self, polish: bool) -> tuple[int, float]:
+        """Minimise the energy; ``polish``: down to round-off. Returns (steps, residual)."""
+        ...
+
+    def measure(self) -> tuple[float, float, float]:
+        """(packing fraction, pressure, mean overlap of the contacts)."""
+        ...
+
+    def rescale(self, factor: float) -> None:
+        """Multiply the box side and every position by ``factor``."""
+        ...
+
+
+@dataclass
+class _NumpyEngine:
+    """The numpy minimisers behind :class:`PressureEngine`."""
+
+    system: SoftDisks
+    x: np.ndarray
+    coarse_ftol: float = COARSE_FTOL
+
+    def minimise(self, polish: bool) -> tuple[int, float]:
+        self.x, st = minimise(self.system, self.x, goal=0.0 if polish else self.coarse_ftol)
+        return st.fire_steps + st.newton_steps, st.residual
+
+    def measure(self) -> tuple[float, float, float]:
+        sy = self.system
+        c = sy.contacts(self.x)
+        phi = float(np.sum(grain_volumes(sy.radii, sy.dimension)) / sy.box**sy.dimension)
+        m = float(np.mean(c["ov"])) if len(c["ov"]) else 0.0
+        return phi, sy.pressure(c), m
+
+    def rescale(self, factor: float) -> None:
+        self.x = self.x * factor
+        self.system.box *= factor
+        self.system.invalidate()
+
+
+def pressure_search(
+    engine: PressureEngine,
+    pressure: float,
+    alpha: float,
+    pressure_rtol: float = PRESSURE_RTOL,
+    max_minimisations: int = 80,
+    progress: ProgressFn | None = None,
+    dimension: int = 2,
+) -> tuple[int, int, float]:
+    """Compress or decompress until the minimised state has the target pressure.
+
+    Coarse minimisations until ``|p / pressure - 1| <= pressure_rtol``, then the
+    same state minimised down to round-off and, when its pressure has moved out of
+    the tolerance, more round-off minimisations with the secant from there.
+
+    Parameters
+    ----------
+    engine : PressureEngine
+    pressure : float
+    alpha : float
+        Force-law exponent (the secant works on ``p**(1/(alpha-1))``).
+    pressure_rtol : float
+    max_minimisations : int
+    progress : callable, optional
+    dimension : int
+
+    Returns
+    -------
+    minimisations : int
+    iterations : int
+        Minimiser steps, in all.
+    residual : float
+        Residual of the last minimisation.
+
+    Raises
+    ------
+    SingularSystemError
+        When the pressure is not reached.
+    """
+    d = dimension
     expo = 1.0 / (alpha - 1.0)
     target_x = pressure**expo  # p**(1/(alpha-1)), about linear in phi near jamming
     below: tuple[float, float] | None = None  # (phi, p**expo) with p < target
@@ -814,37 +941,24 @@ def jam(
     k = 0
     while k < max_minimisations:
         k += 1
-        x, st = minimise(system, x, goal=0.0 if polish else coarse_ftol)
-        iterations += st.fire_steps + st.newton_steps
-        c = system.contacts(x)
-        p = system.pressure(c)
-        phi = vol / system.box**d
+        steps, residual = engine.minimise(polish)
+        iterations += steps
+        phi, p, m = engine.measure()
         history.append((phi, p))
         if progress is not None:
             progress(
                 f"minimisation {k}: phi = {phi:.5f}, p = {p:.3e} (target {pressure:.3e})",
                 min(1.0, 1.0 / (1.0 + abs(math.log(max(p, 1e-300) / pressure)))),
             )
-        if abs(p / pressure - 1.0) <= pressure_rtol and not polish:
+        if abs(p / pressure - 1.0) <= pressure_rtol:
+            if polish:
+                return k, iterations, residual
             # the same state, minimised down to round-off; the coarse pressures are
             # not accurate enough for the secant from now on
             polish = True
             history.clear()
             below = above = None
             continue
-        if abs(p / pressure - 1.0) <= pressure_rtol:
-            return _result(
-                system,
-                x,
-                st.residual,
-                pressure,
-                iterations,
-                k,
-                law,
-                seed,
-                polydispersity,
-                time.perf_counter() - t0,
-            )
         xp = p**expo
         if p < pressure:
             below = (phi, xp) if below is None or phi > below[0] else below
@@ -857,26 +971,11 @@ def jam(
             elif polish and width <= BRACKET_RTOL:
                 # p(phi) jumps across the target (a rearrangement of the finite
                 # packing): the closest state is the answer; its pressure is reported
-                return _result(
-                    system,
-                    x,
-                    st.residual,
-                    pressure,
-                    iterations,
-                    k,
-                    law,
-                    seed,
-                    polydispersity,
-                    time.perf_counter() - t0,
-                )
-        m = float(np.mean(c["ov"])) if len(c["ov"]) else 0.0
+                return k, iterations, residual
         phi_new = _next_fraction(
             [(h[0], h[1] ** expo) for h in history], target_x, below, above, m, d
         )
-        s = (phi / phi_new) ** (1.0 / d)
-        x = x * s
-        system.box *= s
-        system.invalidate()
+        engine.rescale((phi / phi_new) ** (1.0 / d))
     raise SingularSystemError(
         f"the pressure did not reach {pressure:g} within {max_minimisations} minimisations "
         f"(last p = {history[-1][1]:.3g} at phi = {history[-1][0]:.5f})"
