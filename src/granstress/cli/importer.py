@@ -31,7 +31,7 @@ from granstress.periodic.equilibrium import EquilibriumOperator
 __all__ = ["force_outside_self_stresses", "measured_unknowns", "register", "run"]
 
 #: Cells with at most this many unknowns get the self-stress basis from a dense SVD.
-DENSE_UNKNOWNS = 3000
+DENSE_UNKNOWNS = 400
 
 #: Arrays with more contacts than this are written as compact JSON (one line).
 COMPACT_CONTACTS = 20000
