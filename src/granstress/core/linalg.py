@@ -9,6 +9,13 @@ dimensionless (see :mod:`granstress.periodic.equilibrium`), so the rule
 
 is independent of units. A decision is *clear* when the gap ratio
 ``smallest_kept / largest_dropped`` exceeds ``1 / sqrt(rtol)`` (or nothing was dropped or kept).
+
+Large sparse matrices go through :func:`sparse_subspaces` (one sparse LU, block inverse
+iteration, Rayleigh-Ritz with the matrix itself); its rank rule does not depend on the
+size of the matrix: the cut is the widest gap among the Ritz singular values below
+``rtol * s_max``, each null vector accepted must be a true null vector (relative
+residual ``||A x|| / (s_max ||x||)`` below :data:`NULL_RESIDUAL_RTOL`), and the decision
+is clear only when the gap ratio is at least :data:`SPARSE_GAP_MIN`.
 """
 
 from __future__ import annotations
@@ -19,6 +26,15 @@ import numpy as np
 
 #: Default relative tolerance of every rank decision.
 RANK_RTOL = 1e-8
+
+#: Sparse path: a computed null vector x of A is a true one when
+#: ``||A x|| <= NULL_RESIDUAL_RTOL * s_max * ||x||`` (round-off of a backward-stable LU
+#: is about 1e-16 to 1e-14 at every size; genuine small singular values of large cells
+#: are far above this).
+NULL_RESIDUAL_RTOL = 1e-11
+
+#: Sparse path: the gap ratio smallest_kept / largest_dropped a clear decision needs.
+SPARSE_GAP_MIN = 1e3
 
 
 @dataclass(frozen=True)
@@ -48,6 +64,10 @@ class RankDecision:
     smallest_kept: float | None
     largest_dropped: float | None
     rtol: float = RANK_RTOL
+    #: sparse path only: largest relative residual ``||A x|| / (s_max ||x||)`` of the
+    #: null vectors accepted (both sides), and the gap ratio a clear decision needs
+    residual: float | None = None
+    required_gap: float | None = None
 
     @property
     def gap_ratio(self) -> float:
@@ -58,13 +78,37 @@ class RankDecision:
 
     @property
     def clear(self) -> bool:
-        """Whether the gap is wide (ratio above 1/sqrt(rtol))."""
+        """Whether the gap is wide (ratio above 1/sqrt(rtol), or above ``required_gap``
+        with every null vector a true one when that is set)."""
+        if self.required_gap is not None:
+            ok_res = self.residual is None or self.residual <= NULL_RESIDUAL_RTOL
+            return bool(self.gap_ratio >= self.required_gap and ok_res)
         return bool(self.gap_ratio > 1.0 / np.sqrt(self.rtol))
 
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
+    def warning(self) -> str | None:
+        """A plain sentence when the decision is not clear, else None."""
+        if self.clear:
+            return None
         r = self.gap_ratio
-        return {
+        msg = (
+            f"the rank decision on {self.what} is not clear: smallest kept singular value "
+            f"{self.smallest_kept:.2e}, largest dropped {self.largest_dropped:.2e} "
+            f"(gap ratio {r:.2e}"
+        )
+        if self.required_gap is not None:
+            msg += f", {self.required_gap:.0e} needed"
+        msg += ")"
+        if self.residual is not None and self.residual > NULL_RESIDUAL_RTOL:
+            msg += (
+                f"; a null vector accepted has relative residual {self.residual:.1e}, "
+                f"above round-off ({NULL_RESIDUAL_RTOL:.0e})"
+            )
+        return msg + "; the class may depend on the tolerance"
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (``residual`` and ``required_gap`` only when set)."""
+        r = self.gap_ratio
+        out = {
             "what": self.what,
             "rank": self.rank,
             "size": self.size,
@@ -75,6 +119,11 @@ class RankDecision:
             "rtol": self.rtol,
             "clear": self.clear,
         }
+        if self.residual is not None:
+            out["residual"] = self.residual
+        if self.required_gap is not None:
+            out["required_gap"] = self.required_gap
+        return out
 
 
 def decide_rank(svals: np.ndarray, what: str, size: int, rtol: float = RANK_RTOL) -> RankDecision:
@@ -179,81 +228,308 @@ def ext_gcd(a: int, b: int) -> tuple[int, int, int]:
 SPARSE_ANALYSIS_LIMIT = 2000
 
 
+def _orthonormal(X: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the columns of X (thin QR, same number of columns)."""
+    if X.shape[1] == 0:
+        return X
+    Q, _ = np.linalg.qr(X)
+    return Q
+
+
+def norm_estimate(A, iters: int = 40, seed: int = 0) -> float:
+    """Largest singular value of a sparse matrix by power iteration on ``A^T A``.
+
+    Parameters
+    ----------
+    A : sparse or dense array, shape (m, n)
+    iters : int
+        Power steps; the estimate is a lower bound that converges from below.
+
+    Returns
+    -------
+    float
+    """
+    n = A.shape[1]
+    if n == 0 or A.shape[0] == 0:
+        return 0.0
+    x = np.random.default_rng(seed).standard_normal(n)
+    x /= np.linalg.norm(x)
+    s = 0.0
+    for _ in range(iters):
+        y = A.T @ (A @ x)
+        ny = float(np.linalg.norm(y))
+        if ny == 0.0:
+            return 0.0
+        s_new = np.sqrt(ny)
+        x = y / ny
+        if abs(s_new - s) <= 1e-4 * s_new:
+            s = s_new
+            break
+        s = s_new
+    return float(s)
+
+
+def sparse_lu(F, scale: float = 1.0, seed: int = 0):
+    """SuperLU factorisation of a square sparse matrix with a COLAMD column ordering.
+
+    A matrix that is singular in floating point factorises (its smallest pivots are
+    round-off); only an exactly zero pivot stops SuperLU. Then the non-zeros are
+    perturbed by ``1e-13 * scale`` (random, same pattern) and, if that is not enough
+    (a structurally singular matrix), a diagonal of that size is added. Either
+    perturbation is far below round-off of the null vectors computed with the
+    factors, which are checked against ``F`` itself by the caller.
+
+    Parameters
+    ----------
+    F : sparse array, shape (N, N)
+    scale : float
+        Size of the matrix (its largest singular value).
+
+    Returns
+    -------
+    scipy.sparse.linalg.SuperLU
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import splu
+
+    F = sp.csc_array(F, dtype=float)
+    try:
+        return splu(F, permc_spec="COLAMD")
+    except RuntimeError:
+        pass
+    rng = np.random.default_rng(seed)
+    G = F.copy()
+    G.data = G.data + 1e-13 * max(scale, 1.0) * rng.standard_normal(G.nnz)
+    try:
+        return splu(G, permc_spec="COLAMD")
+    except RuntimeError:
+        pass
+    n = F.shape[0]
+    d = 1e-13 * max(scale, 1.0) * (1.0 + rng.random(n))
+    return splu((G + sp.diags_array(d)).tocsc(), permc_spec="COLAMD")
+
+
+def _ritz(A, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ritz singular values of A on the orthonormal columns X, ascending, with vectors."""
+    if X.shape[1] == 0:
+        return np.zeros(0), X
+    _, s, Vh = np.linalg.svd(A @ X, full_matrices=False)
+    return s[::-1].copy(), X @ Vh[::-1].T
+
+
+def _gap_cut(values: np.ndarray, cap: float, kmin: int, floor: float) -> int:
+    """Number of null values: the widest gap among ascending ``values`` below ``cap``.
+
+    Cut positions k (k values dropped) with ``values[k-1] <= cap`` and ``k >= kmin`` are
+    compared by ``values[k] / max(values[k-1], floor)``; k = 0 (nothing dropped) by
+    ``values[0] / floor``. ``kmin`` values are always dropped.
+    """
+    t = len(values)
+    best_k, best = min(kmin, t), -1.0
+    for k in range(min(kmin, t), t + 1):
+        if k > 0 and values[k - 1] > cap and k > kmin:
+            break
+        below = floor if k == 0 else max(values[k - 1], floor)
+        above = values[k] if k < t else np.inf
+        ratio = above / below
+        if ratio > best:
+            best_k, best = k, ratio
+    return best_k
+
+
+def _square_null(F, lu, cap: float, floor: float, kmin: int, k0: int, max_k: int, rng):
+    """Null spaces of the square sparse F from its LU, with the values either side.
+
+    One round trip of block inverse iteration (``Y = F^{-T} X``, ``X = F^{-1} Y``)
+    finds the null vectors at once (their amplification is 1 / round-off); the block
+    grows until one of its Ritz values lies above ``cap``. The rest of the block, kept
+    orthogonal to the null candidates on both sides, then iterates to the smallest
+    non-zero singular values (the gap). The cut is :func:`_gap_cut` over all Ritz
+    values.
+
+    Returns
+    -------
+    right, left : ndarray
+        Orthonormal bases (N, k) of the right and left null vectors accepted.
+    dropped, kept : ndarray
+        Ritz singular values (ascending) of the null vectors accepted (right side) and
+        the smallest kept ones.
+    residual_left : float
+        Largest Ritz singular value of the accepted left null vectors.
+    """
+    N = F.shape[0]
+    q = min(kmin + k0, N)
+    while True:
+        X = rng.standard_normal((N, q))
+        Y = _orthonormal(lu.solve(X, trans="T"))
+        X = _orthonormal(lu.solve(Y))
+        sr, Xr = _ritz(F, X)
+        sl, Yl = _ritz(F.T, Y)
+        nc = int(np.count_nonzero(sr <= cap))
+        if nc < q - 1 or q >= max_k:
+            break
+        q = min(2 * q, max_k)
+    Nr = Xr[:, :nc]
+    ncl = int(np.count_nonzero(sl <= cap))
+    Nl = Yl[:, : max(ncl, nc)]
+    # the smallest non-zero singular values: deflated block inverse iteration started
+    # from the non-null Ritz vectors
+    kept_vals, Z = sr[nc : nc + 3], Xr[:, nc : nc + 3]
+    prev = kept_vals[0] if len(kept_vals) else None
+    for _ in range(12 if Z.shape[1] else 0):
+        W = lu.solve(Z, trans="T")
+        W -= Nl @ (Nl.T @ W)
+        W = _orthonormal(W)
+        Z = lu.solve(W)
+        Z -= Nr @ (Nr.T @ Z)
+        Z -= Nr @ (Nr.T @ Z)
+        Z = _orthonormal(Z)
+        kept_vals, Z = _ritz(F, Z)
+        if abs(kept_vals[0] - prev) <= 1e-2 * kept_vals[0]:
+            break
+        prev = kept_vals[0]
+    vals = np.concatenate([sr[:nc], kept_vals])
+    vecs = np.hstack([Nr, Z])
+    order = np.argsort(vals, kind="stable")
+    vals, vecs = vals[order], vecs[:, order]
+    k = _gap_cut(vals, cap, kmin, floor)
+    right = _orthonormal(vecs[:, :k])
+    # left null vectors: as many as right ones (F is square)
+    if ncl < k:
+        # too few left candidates: one more transposed solve from the right ones
+        Yk = _orthonormal(lu.solve(np.hstack([right, Nl]), trans="T"))
+        sl, Yl = _ritz(F.T, Yk)
+    left = _orthonormal(Yl[:, :k])
+    res_left = float(np.max(_ritz(F.T, left)[0])) if k else 0.0
+    return right, left, vals[:k], vals[k:], res_left
+
+
 def sparse_subspaces(
-    A, what: str, rtol: float = RANK_RTOL, k0: int = 8, max_k: int | None = None
+    A,
+    what: str,
+    rtol: float = RANK_RTOL,
+    k0: int = 4,
+    max_k: int | None = None,
+    seed: int = 0,
+    translations: int = 0,
 ) -> Subspaces:
-    """Null spaces of a large sparse matrix by shift-invert Lanczos.
+    """Null spaces of a large sparse matrix from one sparse LU.
 
-    The symmetric augmented matrix ``B = [[0, A], [A^T, 0]]`` has eigenvalues
-    ``+-s_i`` (the singular values of A) and ``|m - n|`` extra zeros; its zero
-    eigenspace is ``left_null(A) (+) right_null(A)``. The eigenvalues of B closest to
-    0 are computed with ``scipy.sparse.linalg.eigsh`` in shift-invert mode (one sparse
-    LU of ``B - tau I`` with a small shift ``tau``), doubling their number until one
-    of them lies above the rank threshold; the rank rule is that of
-    :func:`decide_rank`, with ``s_max`` estimated by a few Lanczos steps on B. The
-    left and right parts of the zero eigenvectors are orthonormalised separately.
+    Method (square ``A``): a SuperLU factorisation of ``A`` itself (COLAMD ordering,
+    partial pivoting; :func:`sparse_lu`), block inverse iteration on both sides with
+    it, Rayleigh-Ritz with ``A`` for the singular values, and a deflated block for the
+    smallest non-zero ones. A rectangular ``A`` (m x n) is first bordered to a square
+    matrix by ``|m - n|`` random dense columns (m > n) or rows (n > m), which leaves
+    the null space of the short side unchanged; the long side's null space, whose
+    dimension then follows, comes from a second, non-singular bordered matrix
+    ``[[A, B], [C^T, 0]]`` (Keller's bordering) with ``C`` (or ``B``) the null vectors
+    already found.
 
-    Working on B instead of ``A^T A`` keeps the accuracy of singular values near zero
-    at round-off times ``s_max`` (``A^T A`` would square it).
+    Rank rule (independent of the size of A): with ``s_max`` the largest singular value
+    (power iteration) and ``cap = rtol * max(s_max, 1)``, the null vectors are those
+    below the widest gap among the Ritz singular values under ``cap``
+    (:func:`_gap_cut`); ``translations`` of them at least on the left (the rigid
+    translations of a periodic array). The decision reports the gap it relied on, the
+    largest relative residual of the null vectors accepted, and is clear when the gap
+    ratio is at least :data:`SPARSE_GAP_MIN` and that residual at most
+    :data:`NULL_RESIDUAL_RTOL`.
+
+    Parameters
+    ----------
+    A : sparse array, shape (m, n)
+    what : str
+        Name of the matrix in the decision.
+    rtol : float
+        Relative cap below which singular values may count as zero.
+    k0 : int
+        Initial block size beyond the known minimum nullity.
+    max_k : int, optional
+        Largest block.
+    seed : int
+        Seed of the random blocks and borders (results are deterministic).
+    translations : int
+        Known minimum left nullity (d for the equilibrium matrix of a periodic array).
 
     Returns
     -------
     Subspaces
-        ``range_`` is not computed for the sparse path (empty, shape (m, 0)).
+        ``range_`` is not computed for the sparse path (empty, shape (m, 0)). Memory is
+        that of the LU factors plus the null bases.
     """
     import scipy.sparse as sp
-    from scipy.sparse.linalg import eigsh
 
     A = sp.csr_array(A, dtype=float)
+    A.sum_duplicates()
     m, n = A.shape
-    B = sp.block_array([[None, A], [A.T, None]], format="csc")
-    N = m + n
-    smax = float(abs(eigsh(B, k=1, which="LA", return_eigenvectors=False, tol=1e-6)[0]))
-    tol = rtol * max(smax, 1.0)
-    tau = -0.5 * tol  # shift just below zero: B - tau I is non-singular
-    k = min(k0, N - 2)
-    max_k = N - 2 if max_k is None else min(max_k, N - 2)
-    from scipy.sparse.linalg import ArpackNoConvergence
-
-    while True:
-        try:
-            vals, vecs = eigsh(
-                B, k=k, sigma=tau, which="LM", tol=1e-10, maxiter=500,
-                ncv=min(N - 1, max(2 * k + 1, 24)),
-            )  # fmt: skip
-        except ArpackNoConvergence as exc:
-            # the zero eigenvalues (mapped to 1/|tau|) converge first; clustered small
-            # non-zero ones may not: keep what converged if it settles the rank
-            vals, vecs = exc.eigenvalues, exc.eigenvectors
-            if len(vals) == 0 or np.all(np.abs(vals) <= tol):
-                raise ValueError(
-                    f"{what}: the sparse eigensolver did not converge "
-                    f"({len(vals)} of {k} eigenvalues); use the dense solver"
-                ) from None
-        order = np.argsort(np.abs(vals))
-        vals, vecs = vals[order], vecs[:, order]
-        zero = np.abs(vals) <= tol
-        if not np.all(zero) or k >= max_k:
-            break
-        k = min(2 * k, max_k)
-    nz = int(np.count_nonzero(zero))
-    Z = vecs[:, zero]
-    if nz:
-        # two steps of inverse iteration with B - tau I sharpen the (degenerate) zero
-        # eigenvectors from the Lanczos accuracy to round-off
-        from scipy.sparse.linalg import splu
-
-        lu = splu((B - tau * sp.eye_array(N, format="csc")).tocsc())
-        for _ in range(2):
-            Z, _r = np.linalg.qr(lu.solve(Z))
-    left, dl = orth(Z[:m], "left null", rtol=1e-6) if nz else (np.zeros((m, 0)), None)
-    right, dr = orth(Z[m:], "right null", rtol=1e-6) if nz else (np.zeros((n, 0)), None)
-    # rank = n - dim right null = m - dim left null
+    rng = np.random.default_rng(seed)
+    smax = norm_estimate(A, seed=seed)
+    cap = rtol * max(smax, 1.0)
+    floor = np.finfo(float).eps * max(smax, 1e-300)
+    p = abs(m - n)
+    # minimum nullity of the short side
+    if m >= n:
+        kmin = max(0, n - (m - translations))
+    else:
+        kmin = translations
+    if m > n:
+        B = rng.standard_normal((m, p)) / np.sqrt(m)
+        F = sp.hstack([A, sp.csr_array(B)], format="csc")
+    elif n > m:
+        C = rng.standard_normal((p, n)) / np.sqrt(n)
+        F = sp.vstack([A, sp.csr_array(C)], format="csc")
+    else:
+        F = A.tocsc()
+    N = F.shape[0]
+    max_k = N if max_k is None else min(max_k, N)
+    lu = sparse_lu(F, smax, seed)
+    right_F, left_F, dropped, kept, res_left = _square_null(F, lu, cap, floor, kmin, k0, max_k, rng)
+    s_short = right_F.shape[1]
+    if m == n:
+        right, left = right_F, left_F
+        res = max(float(np.max(dropped)) if len(dropped) else 0.0, res_left)
+    else:
+        if m > n:
+            right = _orthonormal(right_F[:n])
+            r = n - s_short
+            s_long = m - r
+        else:
+            left = _orthonormal(left_F[:m])
+            r = m - s_short
+            s_long = n - r
+        rhs = np.zeros((N + s_short, s_long))
+        rhs[N + s_short - s_long :] = np.eye(s_long)
+        Bl = rng.standard_normal((m, s_long) if m > n else (n, s_long)) / np.sqrt(max(m, n))
+        if m > n:
+            # M = [[A, Bl], [right^T, 0]],  M^T [w; v] = [0; e_j]  ->  A^T w = 0
+            M = sp.block_array([[A, sp.csr_array(Bl)], [sp.csr_array(right.T), None]], format="csc")
+            W = sparse_lu(M, smax, seed).solve(rhs, trans="T")[:m]
+            left = _orthonormal(W)
+        else:
+            # M = [[A, left], [Bl^T, 0]],  M [x; y] = [0; e_j]  ->  A x = 0
+            M = sp.block_array([[A, sp.csr_array(left)], [sp.csr_array(Bl.T), None]], format="csc")
+            X = sparse_lu(M, smax, seed).solve(rhs)[:n]
+            right = _orthonormal(X)
+        res = 0.0
+        for side, mat in ((right, A), (left, A.T)):
+            if side.shape[1]:
+                res = max(res, float(np.max(np.linalg.norm(mat @ side, axis=0))))
     rank = n - right.shape[1]
-    kept = float(np.min(np.abs(vals[~zero]))) if np.any(~zero) else None
-    dropped = float(np.max(np.abs(vals[zero]))) if nz else (0.0 if rank < min(m, n) else None)
-    dec = RankDecision(f"{what} (sparse)", rank, min(m, n), tol, kept, dropped, rtol)
-    if right.shape[1] - left.shape[1] != n - m:
+    kept_v = float(kept[0]) if len(kept) else None
+    dropped_v = float(np.max(dropped)) if len(dropped) else None
+    if dropped_v is None and rank < min(m, n):
+        dropped_v = 0.0
+    dec = RankDecision(
+        f"{what} (sparse)",
+        rank,
+        min(m, n),
+        float(np.sqrt(max(dropped_v or floor, floor) * (kept_v or cap))),
+        kept_v,
+        dropped_v,
+        rtol,
+        residual=res / max(smax, 1e-300),
+        required_gap=SPARSE_GAP_MIN,
+    )
+    if left.shape[1] - right.shape[1] != m - n:
         raise ValueError(
             f"{what}: inconsistent sparse null spaces (left {left.shape[1]}, right "
             f"{right.shape[1]}, shape {m} x {n}); use the dense solver"

@@ -75,10 +75,11 @@ class PeriodicAnalysis:
     rtol : float
         Relative tolerance of every rank decision (default ``RANK_RTOL``).
     solver : {"auto", "dense", "sparse"}
-        Null spaces of E(0) by a dense SVD, or by sparse shift-invert Lanczos
+        Null spaces of E(0) by a dense SVD, or from one sparse LU of E(0)
         (:func:`granstress.core.linalg.sparse_subspaces`) for large cells; ``"auto"`` takes
         the sparse path above ``SPARSE_ANALYSIS_LIMIT`` unknowns when unknowns and
-        equations differ by at most 64.
+        equations differ by at most ``max(64, unknowns / 4)`` (imported packings, whose
+        self-stresses number ``contacts - d (grains - 1)``, included).
     progress : callable, optional
         ``progress(stage, fraction)``, called by :meth:`compute` when each stage of
         :data:`STAGES` starts (``"E(0)"``, ``"null spaces"``, ``"stresses"``,
@@ -118,7 +119,7 @@ class PeriodicAnalysis:
         sparse = self.solver == "sparse" or (
             self.solver == "auto"
             and a.n_unknowns > SPARSE_ANALYSIS_LIMIT
-            and abs(a.n_unknowns - a.n_equations) <= 64
+            and abs(a.n_unknowns - a.n_equations) <= max(64, a.n_unknowns // 4)
         )
         self.sparse = sparse
         sub = None
@@ -126,7 +127,7 @@ class PeriodicAnalysis:
             E0 = self.operator.matrix(None, sparse=True)
             self._report("null spaces")
             try:
-                sub = sparse_subspaces(E0, "E(0)", self.rtol)
+                sub = sparse_subspaces(E0, "E(0)", self.rtol, translations=d)
             except ValueError as exc:
                 if self.solver == "sparse":
                     raise AnalysisError(str(exc)) from None
@@ -227,6 +228,17 @@ class PeriodicAnalysis:
         """Frobenius-orthonormal N_j with N_j : sigma = 0 on supported sigma, (n, d, d)."""
         self._need()
         return from_mandel(self._constit_m.T, self.array.dimension)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Plain sentences, one per rank decision that is not clear (see
+        :meth:`granstress.core.linalg.RankDecision.warning`); empty when all are."""
+        out = []
+        for dec in self.rank_decisions:
+            w = dec.warning()
+            if w is not None:
+                out.append(w)
+        return out
 
     @property
     def rank_decisions(self) -> list[RankDecision]:
@@ -372,6 +384,9 @@ class PeriodicAnalysis:
             "differential_equations": self.differential_equations.tolist(),
             "rank_decisions": [r.to_dict() for r in self.rank_decisions],
         }
+        warnings = self.warnings
+        if warnings:
+            out["warnings"] = warnings
         ch = self.characteristics
         if ch is not None:
             out["ray_angles_deg"] = ch.angles_deg.tolist()
