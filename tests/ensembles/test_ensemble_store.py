@@ -132,3 +132,19 @@ def test_export_rebuilds_the_same_array(tmp_path, spec):
     with pytest.raises(InputError) as exc:
         R.find(st.spec(), "honey:2x2:a0.05:7")
     assert exc.value.field == "ID"
+
+
+def test_jammed_realisations_are_deterministic_packings():
+    spec = parse_spec(
+        '[[family]]\nname = "jam"\nkind = "jammed"\ndimension = 2\ngrains = [24]\n'
+        "pressures = [0.01]\nrealisations = 2\nseed = 7\n"
+    )
+    t0, t1 = R.tasks(spec)
+    assert t0.realisation.id == "jam:N24:p0.01:0"
+    a, b = R.build(t0), R.build(t0)
+    np.testing.assert_array_equal(a.centers, b.centers)
+    assert not np.array_equal(R.build(t1).centers, a.centers)
+    row = R.compute(t0)
+    # frictionless spheres jammed at p > 0 have z > 2d: hyperstatic, every stress supported
+    assert row["error"] is None and row["class"] == "hyperstatic"
+    assert row["stress_dimension"] == 3 and row["rays"] == []

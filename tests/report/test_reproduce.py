@@ -25,6 +25,7 @@ SECTION_KEYS = [
     "classes",
     "transmission",
     "mohr",
+    "disorder",
 ]
 
 

@@ -10,7 +10,17 @@ from granstress.model import generators
 from granstress.periodic.analysis import analyze
 from granstress.report.sections import SECTIONS, common
 
-KEYS = ["counting", "triangular", "fcc", "cubic", "friction", "classes", "transmission", "mohr"]
+KEYS = [
+    "counting",
+    "triangular",
+    "fcc",
+    "cubic",
+    "friction",
+    "classes",
+    "transmission",
+    "mohr",
+    "disorder",
+]
 
 
 def test_the_registry_lists_every_section_once_in_order():

@@ -14,6 +14,7 @@ from granstress.report.sections import (
     classes,
     counting,
     cubic,
+    disorder,
     fcc,
     friction,
     mohr,
@@ -78,6 +79,13 @@ SECTIONS: tuple[SectionSpec, ...] = (
         mohr.PAPER,
         (),
         mohr.compute,
+    ),
+    SectionSpec(
+        "disorder",
+        "Disordered arrays: class and self-averaging",
+        disorder.PAPER,
+        (),
+        disorder.compute,
     ),
 )
 

@@ -1,0 +1,86 @@
+"""granstress.report.sections.disorder: disordered cells on Dask, class and self-averaging."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from granstress.ensembles.spec import parse_spec
+from granstress.ensembles.summary import Group, Summary
+from granstress.report.sections import disorder
+
+
+def test_the_section_passes_alone(section_alone):
+    sec = section_alone("disorder")
+    assert [t.key for t in sec.tables] == ["disorder", "disorder_scaling", "disorder_crossover"]
+    assert [f.name for f in sec.figures] == ["disorder-rays", "disorder-law"]
+    assert all(f.png[:4] == b"\x89PNG" for f in sec.figures)
+    assert sec.results["size"] == "quick"
+    size = disorder.SIZES["quick"]
+    groups = sec.results["groups"]
+    per_lattice = {"triangular": 2, "honeycomb": 2, "fcc": 3}
+    assert len(groups) == sum(
+        len(size.amplitudes) * len(size.sizes_3d if d == 3 else size.sizes_2d)
+        for d in per_lattice.values()
+    )
+    assert {g["family"] for g in groups} == {"triangular", "honeycomb", "fcc"}
+    assert all(g["realisations"] == size.realisations for g in groups)
+    assert all(set(g["classes"]) == {"GL"} for g in groups)
+    # the findings are stated from the numbers, the class first
+    assert sec.notes[0].startswith("Class: ") and "stays GL" in sec.notes[0]
+    assert any(n.startswith("Spread ~ M^b") for n in sec.notes)
+
+
+def test_the_specs_of_every_size_are_valid_and_grow():
+    counts = {}
+    for size in ("quick", "default", "full"):
+        spec = parse_spec(disorder.spec_text(size, seed=7))
+        assert [f.name for f in spec.families] == ["triangular", "honeycomb", "fcc"]
+        counts[size] = sum(
+            f.realisations * len(f.supercells) * len(f.amplitudes) for f in spec.families
+        )
+    assert counts["quick"] < counts["default"] < counts["full"]
+    full = parse_spec(disorder.spec_text("full"))
+    largest = max(np.prod(s) for s in full.family("honeycomb").supercells) * 2
+    assert 5e3 < largest <= 1e4  # the documented full size reaches ~10^4 grains
+    # no supercell commensurate with the K point (2D) or the X and L points (fcc)
+    for size in disorder.SIZES.values():
+        assert all(n % 3 for n in size.sizes_2d) and all(n % 2 for n in size.sizes_3d)
+
+
+def _group(family, amplitude, size, spread, err):
+    return Group(family, "perturbed-supercell", {"amplitude": amplitude, "supercell": [size, 1]},
+                 size, 8, 0, {"GL": 8}, 0, 8, [0.0, 90.0], spread, err)  # fmt: skip
+
+
+def test_crossover_is_linear_response_and_its_extrapolation():
+    # spread = 10 A M^-1/2 exactly: linear in A, self-averaging
+    groups = [
+        _group("tri", a, m, 10 * a * 100 * m**-0.5, 0.05 * 10 * a * 100 * m**-0.5)
+        for a in (0.01, 0.1)
+        for m in (25, 100, 400)
+    ]
+    cs, fits = disorder.crossover(Summary(groups, []))
+    assert len(cs) == 3 and all(abs(c.ratio - 1) < 1e-12 for c in cs)
+    # A_c = 0.01 * 10 / s(0.01) = sqrt(M) / 100, hence exponent +1/2
+    for c in cs:
+        assert abs(c.amplitude_c - np.sqrt(c.size) / 100) < 1e-12
+    (fit,) = fits
+    assert abs(fit.exponent - 0.5) < 1e-9 and fit.quantity == "tri"
+
+
+def test_verdicts():
+    from granstress.ensembles.summary import fit_power_law
+
+    f = fit_power_law([10, 100, 1000], [1.0, 10**-0.5, 0.1], [0.01, 0.01 * 10**-0.5, 0.001])
+    assert disorder.verdict(f).startswith("self-averaging")
+    f = fit_power_law([10, 100], [1.0, 1.0], [0.1, 0.1])
+    assert disorder.verdict(f).startswith("not self-averaging")
+    f = fit_power_law([10, 100], [1.0, 0.8], [0.5, 0.5])
+    assert disorder.verdict(f).startswith("undecided")
+
+
+def test_the_documented_full_spec_is_the_sections():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "docs" / "disorder-full.toml"
+    assert path.read_text() == disorder.spec_text("full")
