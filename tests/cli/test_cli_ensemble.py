@@ -146,7 +146,6 @@ def test_resume_after_sigkill_stores_what_a_clean_run_stores(tmp_path):
     assert done.returncode == 0, done.stderr
     assert f"12 of 12 realisations stored ({12 - part['done']} now" in done.stdout
     clean = tmp_path / "clean"
-    res = run(load_spec(spec), clean, workers=2, progress=False)
-    assert res.computed == 12
+    assert run(load_spec(spec), clean, workers=1, progress=False).computed == 12
     assert contents(killed) == contents(clean)
     assert not list((killed / "rows").glob(".tmp-*"))

@@ -106,14 +106,18 @@ def law_projectors(N: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         projector; sign: largest entry positive).
     sines : ndarray, shape (n,)
     """
-    k = N[0].shape[0]
-    P = np.mean([n.T @ n for n in N], axis=0)
+    stack = np.asarray(N, dtype=float)  # (n, k, D)
+    k = stack.shape[1]
+    P = np.einsum("nki,nkj->ij", stack, stack) / len(stack)
     w, v = np.linalg.eigh(P)
     U = v[:, np.argsort(w)[::-1][:k]].T
     for j in range(k):
         if U[j, np.argmax(np.abs(U[j]))] < 0:
             U[j] = -U[j]
-    sines = np.array([float(np.linalg.norm(n.T - U.T @ (U @ n.T), 2)) if k else 0.0 for n in N])
+    if k == 0:
+        return U, np.zeros(len(stack))
+    rest = stack - np.einsum("nkd,jd,je->nke", stack, U, U)  # part outside the mean law
+    sines = np.linalg.svd(rest, compute_uv=False)[:, 0]
     return U, np.clip(sines, 0.0, 1.0)
 
 
