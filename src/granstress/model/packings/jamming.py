@@ -47,6 +47,7 @@ import scipy.sparse.linalg as spla
 from scipy.spatial import cKDTree
 
 from granstress.core.errors import InputError, SingularSystemError
+from granstress.model.packings.spheres import isostatic_contacts
 
 #: Force-law exponents alpha of U = (1 - r/s)**alpha / alpha.
 LAWS: dict[str, float] = {"harmonic": 2.0, "hertz": 2.5}
@@ -98,6 +99,9 @@ DT_FACTOR = 0.5
 #: The pressure search ends when the bracket [phi below, phi above] of the target
 #: is narrower than this (relative): p(phi) jumps over the target there.
 BRACKET_RTOL = 1e-9
+
+#: A state found this many minimisations ago no longer bounds the search.
+BRACKET_AGE = 6
 
 #: Neighbour-list skin, in units of the small diameter.
 SKIN = 0.3
@@ -189,8 +193,10 @@ class JamResult:
 
     @property
     def isostatic_contacts(self) -> int:
-        """d (grains - 1) + 1: the fewest contacts of a jammed backbone in a fixed box."""
-        return self.dimension * (self.grains - 1) + 1
+        """Fewest contacts of a jammed backbone in a fixed box: d (grains - 1) + 1
+        frictionless (the rough-grain count of
+        :func:`~granstress.model.packings.spheres.isostatic_contacts` with friction)."""
+        return isostatic_contacts(self.grains, self.dimension, bool(self.friction))
 
     @property
     def self_stresses(self) -> int:
@@ -933,8 +939,8 @@ def pressure_search(
     d = dimension
     expo = 1.0 / (alpha - 1.0)
     target_x = pressure**expo  # p**(1/(alpha-1)), about linear in phi near jamming
-    below: tuple[float, float] | None = None  # (phi, p**expo) with p < target
-    above: tuple[float, float] | None = None
+    below: tuple[float, float, int] | None = None  # (phi, p**expo, k) with p < target
+    above: tuple[float, float, int] | None = None
     iterations = 0
     history: list[tuple[float, float]] = []
     polish = False  # coarse minimisations until the pressure is first within tolerance
@@ -960,10 +966,16 @@ def pressure_search(
             below = above = None
             continue
         xp = p**expo
+        # bracket ends older than BRACKET_AGE minimisations are dropped: the packing
+        # rearranges, and an old state says little about the present one
+        if below is not None and k - below[2] > BRACKET_AGE:
+            below = None
+        if above is not None and k - above[2] > BRACKET_AGE:
+            above = None
         if p < pressure:
-            below = (phi, xp) if below is None or phi > below[0] else below
+            below = (phi, xp, k) if below is None or phi > below[0] else below
         else:
-            above = (phi, xp) if above is None or phi < above[0] else above
+            above = (phi, xp, k) if above is None or phi < above[0] else above
         if below is not None and above is not None:
             width = (above[0] - below[0]) / above[0]
             if width <= 0.0:  # history dependence: a denser state under the target
@@ -985,8 +997,8 @@ def pressure_search(
 def _next_fraction(
     history: list[tuple[float, float]],
     target_x: float,
-    below: tuple[float, float] | None,
-    above: tuple[float, float] | None,
+    below: tuple[float, float, int] | None,
+    above: tuple[float, float, int] | None,
     mean_overlap: float,
     d: int,
 ) -> float:
@@ -998,7 +1010,7 @@ def _next_fraction(
         Every minimisation so far, last one last.
     target_x : float
         ``p_target**(1/(alpha-1))``.
-    below, above : (phi, x) or None
+    below, above : (phi, x, minimisation) or None
         The densest state under the target and the loosest one above it.
     mean_overlap : float
         Mean overlap ``1 - r/s`` of the last state (first step only).
