@@ -48,6 +48,7 @@ nav:
   - The contract: contract.md
   - Stress transmission: transmission.md
   - Ensembles of disordered arrays: ensembles.md
+  - Real packings: packings.md
   - Jammed packings: jamming.md
   - Paper vs engine: paper-vs-engine.md
   - Benchmarks: benchmarks.md

@@ -1,7 +1,7 @@
 """Writing packings back: LAMMPS data files and VTK networks (ParaView, OVITO).
 
 * :func:`write_vtk_network` is the generic writer: points with a radius, segments
-  with a value (a force), through :mod:`meshio`; the format follows the suffix
+  with a value (a force), through ``meshio``; the format follows the suffix
   (``.vtu`` XML unstructured grid, ``.vtk`` legacy).
 * :func:`packing_vtk` writes an array's contact network with it: grains as points
   (their radius), contacts as lines (their measured normal force, when the array

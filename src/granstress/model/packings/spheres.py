@@ -8,7 +8,7 @@ triclinic cell) into a :class:`~granstress.model.array.PeriodicArray`:
   neighbour search (:func:`find_contacts`): the centres are wrapped into the cell,
   the grains within the cutoff of a face get ghost copies on the other side (so a
   triclinic cell is searched in Cartesian coordinates, with the right metric), and
-  a :class:`scipy.spatial.cKDTree` returns the pairs. The contact point lies on the
+  a ``scipy.spatial.cKDTree`` returns the pairs. The contact point lies on the
   branch vector at the radius-weighted point ``x_g + l r_g / (r_g + r_h)``, the
   normal along the branch vector ``l``, and the cell offset is the periodic image.
   Contacts can also be given (``contacts=(i, j, offsets)``), with measured forces.
@@ -86,7 +86,7 @@ class PackingInfo:
         ``2 contacts / grains``.
     isostatic_contacts : int
         Contacts of an isostatic rigid packing of ``grains`` grains in a fixed box
-        (:func:`isostatic_contacts`).
+        (:func:`~granstress.model.packings.spheres.isostatic_contacts`).
     excess_contacts : int
         ``contacts - isostatic_contacts``.
     force_balance_residual : float or None
