@@ -90,9 +90,13 @@ class RankDecision:
         if self.clear:
             return None
         r = self.gap_ratio
+
+        def num(v: float | None) -> str:
+            return "none" if v is None else f"{v:.2e}"
+
         msg = (
             f"the rank decision on {self.what} is not clear: smallest kept singular value "
-            f"{self.smallest_kept:.2e}, largest dropped {self.largest_dropped:.2e} "
+            f"{num(self.smallest_kept)}, largest dropped {num(self.largest_dropped)} "
             f"(gap ratio {r:.2e}"
         )
         if self.required_gap is not None:
@@ -404,6 +408,49 @@ def _square_null(F, lu, cap: float, floor: float, kmin: int, k0: int, max_k: int
     return right, left, vals[:k], vals[k:], res_left
 
 
+#: Borders of at most this many columns are dense Gaussian (generic with probability
+#: one); wider ones are local (see :func:`_local_border`).
+DENSE_BORDER_LIMIT = 512
+
+
+def _local_border(A, p: int, rng):
+    """p random columns: dense Gaussian up to :data:`DENSE_BORDER_LIMIT` columns, else
+    sparse, each on the row pattern of a random column of A.
+
+    Dense columns (of norm 1, entries far below those of A, so that partial pivoting
+    leaves them to the end) add ``p * m`` entries to the LU.
+
+    A column of the equilibrium matrix touches the equations of the two grains of one
+    contact, so these extra columns act like extra contacts: local, which keeps the
+    fill-in of the LU that of the matrix itself (dense or long-range random columns
+    would fill it), and generic (random Gaussian values), which is all the bordering
+    needs. Columns of A are drawn without replacement while there are enough.
+
+    Returns
+    -------
+    csc_array, shape (m, p)
+    """
+    import scipy.sparse as sp
+
+    A = sp.csc_array(A)
+    m, n = A.shape
+    if p == 0:
+        return sp.csc_array((m, 0))
+    if p <= DENSE_BORDER_LIMIT:
+        return sp.csc_array(rng.standard_normal((m, p)) / np.sqrt(m))
+    picks = rng.permutation(n)[:p] if p <= n else rng.integers(0, n, size=p)
+    counts = np.diff(A.indptr)[picks]
+    starts = A.indptr[picks]
+    idx = np.repeat(starts - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
+    rows = A.indices[idx]
+    cols = np.repeat(np.arange(p), counts)
+    vals = rng.standard_normal(len(rows))
+    B = sp.csc_array((vals, (rows, cols)), shape=(m, p))
+    norms = np.sqrt(np.bincount(cols, weights=vals**2, minlength=p))
+    norms[norms == 0] = 1.0
+    return (B @ sp.diags_array(1.0 / norms)).tocsc()
+
+
 def sparse_subspaces(
     A,
     what: str,
@@ -472,11 +519,9 @@ def sparse_subspaces(
     else:
         kmin = translations
     if m > n:
-        B = rng.standard_normal((m, p)) / np.sqrt(m)
-        F = sp.hstack([A, sp.csr_array(B)], format="csc")
+        F = sp.hstack([A, _local_border(A, p, rng)], format="csc")
     elif n > m:
-        C = rng.standard_normal((p, n)) / np.sqrt(n)
-        F = sp.vstack([A, sp.csr_array(C)], format="csc")
+        F = sp.vstack([A, _local_border(A.T, p, rng).T], format="csc")
     else:
         F = A.tocsc()
     N = F.shape[0]
@@ -498,15 +543,15 @@ def sparse_subspaces(
             s_long = n - r
         rhs = np.zeros((N + s_short, s_long))
         rhs[N + s_short - s_long :] = np.eye(s_long)
-        Bl = rng.standard_normal((m, s_long) if m > n else (n, s_long)) / np.sqrt(max(m, n))
+        Bl = _local_border(A if m > n else A.T, s_long, rng)
         if m > n:
             # M = [[A, Bl], [right^T, 0]],  M^T [w; v] = [0; e_j]  ->  A^T w = 0
-            M = sp.block_array([[A, sp.csr_array(Bl)], [sp.csr_array(right.T), None]], format="csc")
+            M = sp.block_array([[A, Bl], [sp.csr_array(right.T), None]], format="csc")
             W = sparse_lu(M, smax, seed).solve(rhs, trans="T")[:m]
             left = _orthonormal(W)
         else:
             # M = [[A, left], [Bl^T, 0]],  M [x; y] = [0; e_j]  ->  A x = 0
-            M = sp.block_array([[A, sp.csr_array(left)], [sp.csr_array(Bl.T), None]], format="csc")
+            M = sp.block_array([[A, sp.csr_array(left)], [Bl.T, None]], format="csc")
             X = sparse_lu(M, smax, seed).solve(rhs)[:n]
             right = _orthonormal(X)
         res = 0.0
@@ -529,6 +574,11 @@ def sparse_subspaces(
         residual=res / max(smax, 1e-300),
         required_gap=SPARSE_GAP_MIN,
     )
+    if dec.residual > NULL_RESIDUAL_RTOL and m != n:
+        raise ValueError(
+            f"{what}: the bordered sparse solve gave null vectors with relative residual "
+            f"{dec.residual:.1e}; use the dense solver"
+        )
     if left.shape[1] - right.shape[1] != m - n:
         raise ValueError(
             f"{what}: inconsistent sparse null spaces (left {left.shape[1]}, right "
