@@ -432,3 +432,128 @@ def test_progress_reporter_choices():
         assert cb is None
     with cli_analyze.progress_reporter(small, stream=open(os.devnull, "w")) as cb:  # noqa: SIM115
         assert cb is None
+
+
+# ---------------------------------------------------------------------- forces and Bloch
+FORMAT = (Path(__file__).resolve().parents[2] / "docs" / "format.md").read_text()
+
+
+def _all_keys(obj: object) -> set[str]:
+    out: set[str] = set()
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            out |= {k} | _all_keys(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            out |= _all_keys(v)
+    return out
+
+
+@pytest.fixture(scope="module")
+def packing_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A harmonic jammed disk packing at p = 1e-5 with its contact forces."""
+    from granstress.model.io import dumps_array
+    from granstress.model.packings.jamming import jam
+
+    path = tmp_path_factory.mktemp("packing") / "packing.json"
+    path.write_text(dumps_array(jam(2, 32, 1e-5, seed=1).to_array()))
+    return path
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_examples_without_forces_have_no_new_blocks(
+    name: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc, out, _ = run_main(["analyze", str(example(name)), "--json"], capsys)
+    assert rc == 0
+    rep = json.loads(out)
+    assert "measured_forces" not in rep and "bloch_scan" not in rep
+    rc, text, _ = run_main(["analyze", str(example(name))], capsys)
+    assert "Measured forces" not in text and "Bloch scan" not in text
+
+
+def test_measured_forces_block(packing_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, out, err = run_main(["analyze", str(packing_file), "--json"], capsys)
+    assert rc == 0, err
+    rep = json.loads(out)
+    mf = rep["measured_forces"]
+    assert mf["complete"] is True and mf["given"] == rep["contacts"]
+    assert mf["self_stresses"] == rep["self_stresses"] == 1
+    assert mf["prediction_unique"] is True
+    assert mf["force_balance_residual"] < 1e-8
+    assert mf["force_outside_self_stresses"] < 1e-8
+    assert mf["prediction_deviation"] < 1e-8
+    assert mf["pressure"] == pytest.approx(1e-5, rel=1e-2)
+    # the contract fields are those of the array without forces
+    bare = json.loads(packing_file.read_text())
+    for c in bare["contacts"]:
+        c.pop("force", None)
+    plain = packing_file.with_name("bare.json")
+    plain.write_text(json.dumps(bare))
+    rc, out2, _ = run_main(["analyze", str(plain), "--json"], capsys)
+    rep2 = json.loads(out2)
+    assert "measured_forces" not in rep2
+    rep.pop("measured_forces")
+    assert rep == rep2
+    missing = sorted(k for k in _all_keys(mf) if f"`{k}`" not in FORMAT)
+    assert not missing, f"keys missing from docs/format.md: {missing}"
+    rc, text, _ = run_main(["analyze", str(packing_file)], capsys)
+    assert rc == 0
+    assert "Measured forces" in text and "prediction deviation" in text
+
+
+def test_partial_forces_are_not_compared(
+    packing_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    doc = json.loads(packing_file.read_text())
+    del doc["contacts"][0]["force"]
+    path = tmp_path / "partial.json"
+    path.write_text(json.dumps(doc))
+    rc, out, err = run_main(["analyze", str(path), "--json"], capsys)
+    assert rc == 0, err
+    mf = json.loads(out)["measured_forces"]
+    assert mf == {"complete": False, "given": len(doc["contacts"]) - 1,
+                  "contacts": len(doc["contacts"])}  # fmt: skip
+    rc, text, _ = run_main(["analyze", str(path)], capsys)
+    assert "not compared" in text
+
+
+def test_bloch_scan_square_lattice(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, out, _ = run_main(["lattice", "square_disks"], capsys)
+    path = tmp_path / "square.json"
+    path.write_text(out)
+    png = tmp_path / "scan.png"
+    argv = ["analyze", str(path), "--bloch-scan", "4", "--bloch-plot", str(png), "--json"]
+    rc, out, err = run_main(argv, capsys)
+    assert rc == 0, err
+    rep = json.loads(out)
+    scan = rep["bloch_scan"]
+    assert scan["rigid_in_box"] is True and scan["rigid_tiling"] is False
+    assert scan["flagged_points"] == 6 and scan["grid"] == 4
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    missing = sorted(k for k in _all_keys(scan) if f"`{k}`" not in FORMAT)
+    assert not missing, f"keys missing from docs/format.md: {missing}"
+    rc, text, _ = run_main(["analyze", str(path), "--bloch-scan", "4"], capsys)
+    assert rc == 0 and "Bloch scan (4^2 points)" in text and "rigid as a tiling" in text
+    assert "1 zero mode(s) at q = (0, 0.25)" in text
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--bloch-scan", "0"], "--bloch-scan"),
+        (["--bloch-scan", "x"], "--bloch-scan"),
+        (["--bloch-plot", "p.png"], "--bloch-plot: needs --bloch-scan N"),
+        (["--bloch-scan", "2", "--bloch-plot", "p.txt"], "--bloch-plot"),
+        (["--bloch-scan", "2", "--bloch-plot", "no/such/dir/p.png"], "cannot write"),
+    ],
+)
+def test_bloch_option_errors(
+    extra: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    rc, out, err = run_main(["analyze", str(example("triangular-frictionless")), *extra], capsys)
+    assert (rc, out) == (2, "")
+    assert len(err.strip().splitlines()) == 1 and message in err
+    assert list(tmp_path.iterdir()) == []  # nothing written

@@ -1,10 +1,16 @@
-"""``granstress analyze FILE [--json] [--rtol X] [--solver S] [--no-progress]``.
+"""``granstress analyze FILE [--json] [--rtol X] [--solver S] [--bloch-scan N] ...``.
 
 The k = 0 and first-order analysis. The default output is a readable summary (rich
 tables): counts, class, the allowed stresses and constitutive equations, the
 characteristic (ray) directions, the differential law and the rank decisions with
 their singular-value gaps. ``--json`` prints
 :meth:`~granstress.periodic.analysis.PeriodicAnalysis.to_dict` instead.
+
+When the array carries measured contact forces, both outputs gain a
+``measured_forces`` block (:func:`granstress.periodic.forces.measured_forces`);
+``--bloch-scan N`` adds a ``bloch_scan`` block
+(:func:`granstress.periodic.bloch.bloch_scan`) and ``--bloch-plot FILE`` draws it.
+Without forces and without ``--bloch-scan`` the output is that of the analysis alone.
 
 Progress goes to standard error, never to standard output: a rich status line when
 standard error is a terminal, one plain line per stage for big cells (more than
@@ -32,12 +38,15 @@ from rich.console import Console, RenderableType
 from rich.table import Table
 from rich.text import Text
 
-from granstress.core.errors import AnalysisError, GranstressError
+from granstress.core.errors import AnalysisError, GranstressError, InputError
 from granstress.core.linalg import RANK_RTOL, SPARSE_ANALYSIS_LIMIT, RankDecision
+from granstress.core.serialize import to_jsonable
 from granstress.model.array import PeriodicArray
 from granstress.model.io import load_array
 from granstress.periodic.analysis import PeriodicAnalysis, Progress, analyze
+from granstress.periodic.bloch import MAX_GRID, BlochScan, bloch_scan
 from granstress.periodic.closedforms import closed_form_report
+from granstress.periodic.forces import MeasuredForces, measured_forces
 
 _T = TypeVar("_T")
 
@@ -64,6 +73,17 @@ def _rtol(text: str) -> float:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
     if not (0.0 < value < 1.0):  # also rejects nan
         raise argparse.ArgumentTypeError(f"must be positive and below 1, got {text!r}")
+    return value
+
+
+def _grid(text: str) -> int:
+    """argparse type of ``--bloch-scan``: an integer from 1 to ``MAX_GRID``."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if not 1 <= value <= MAX_GRID:
+        raise argparse.ArgumentTypeError(f"must be from 1 to {MAX_GRID}, got {text!r}")
     return value
 
 
@@ -107,6 +127,20 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="null spaces of E(0): dense SVD, or sparse Lanczos for large cells "
         "(default auto: sparse above 2000 unknowns)",
     )
+    p.add_argument(
+        "--bloch-scan",
+        type=_grid,
+        default=None,
+        metavar="N",
+        help="smallest singular value of E(k) on an N^d Brillouin-zone grid and the "
+        f"Bloch zero modes away from k = 0 (1 <= N <= {MAX_GRID})",
+    )
+    p.add_argument(
+        "--bloch-plot",
+        default=None,
+        metavar="FILE",
+        help="draw the Bloch scan into FILE (PNG, PDF or SVG by suffix; needs --bloch-scan)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress output on stderr")
     p.set_defaults(func=run)
     return p
@@ -137,6 +171,10 @@ def run(args: argparse.Namespace) -> int:
         0 on success (errors are raised as GranstressError).
     """
     array = load_array(args.file)
+    grid = getattr(args, "bloch_scan", None)
+    plot_to = getattr(args, "bloch_plot", None)
+    if plot_to is not None and grid is None:
+        raise InputError("--bloch-plot", "needs --bloch-scan N")
     show = not getattr(args, "no_progress", False)
     with progress_reporter(array, enabled=show) as progress:
         an = _guarded(
@@ -146,14 +184,85 @@ def run(args: argparse.Namespace) -> int:
         cf = _guarded(
             "closed-form check", lambda: closed_form_report(array, rtol=args.rtol, analysis=an)
         )
+    mf = _guarded("measured forces", lambda: forces_block(array, an))
+    scan = None
+    if grid is not None:
+        scan = _guarded(
+            "Bloch scan", lambda: bloch_scan(array, grid, solver=_bloch_solver(args.solver))
+        )
     if args.json:
-        text = _guarded("writing the report", lambda: json_report(an, closed_form=cf))
+        text = _guarded(
+            "writing the report",
+            lambda: json_report(an, closed_form=cf, forces=mf, bloch=scan),
+        )
     else:
         notes = closed_form_notes(cf)
-        text = _guarded("writing the summary", lambda: summary(an, source=args.file, notes=notes))
+        text = _guarded(
+            "writing the summary",
+            lambda: summary(an, source=args.file, notes=notes, forces=mf, bloch=scan),
+        )
+    if plot_to is not None and scan is not None:
+        save_bloch_plot(scan, plot_to)
     sys.stdout.write(text)
     sys.stdout.flush()
     return 0
+
+
+def _bloch_solver(solver: str) -> str:
+    return solver if solver in ("dense", "sparse") else "auto"
+
+
+def forces_block(array: PeriodicArray, an: PeriodicAnalysis) -> MeasuredForces | dict | None:
+    """The measured-forces comparison of an array that carries forces.
+
+    Returns
+    -------
+    MeasuredForces, dict or None
+        None without forces; ``{"complete": False, "given": k, "contacts": C}`` when
+        only some contacts carry a force (nothing is compared then).
+    """
+    f = getattr(array, "forces", None)
+    if f is None:
+        return None
+    f = np.asarray(f, dtype=float)
+    given = int(np.count_nonzero(~np.isnan(f.reshape(len(f), -1)).any(axis=1)))
+    if given < array.n_contacts:
+        return {"complete": False, "given": given, "contacts": array.n_contacts}
+    return measured_forces(array, f, rtol=an.rtol, solver=an.solver)
+
+
+def _forces_dict(mf: MeasuredForces | dict, contacts: int) -> dict:
+    if isinstance(mf, dict):
+        return dict(mf)
+    return {"complete": True, "given": contacts, "contacts": contacts, **mf.to_dict()}
+
+
+def save_bloch_plot(scan: BlochScan, path: str) -> None:
+    """Draw the scan into ``path`` (format from the suffix), written atomically.
+
+    Raises
+    ------
+    InputError
+        For an unsupported suffix or a file that cannot be written.
+    """
+    import os
+    from pathlib import Path
+
+    from granstress.plot.bloch import plot_bloch
+
+    out = Path(path)
+    fmt = out.suffix.lower().lstrip(".")
+    if fmt not in ("png", "pdf", "svg"):
+        raise InputError("--bloch-plot", f"the file must end in .png, .pdf or .svg, got {path!r}")
+    ax = _guarded("drawing the Bloch scan", lambda: plot_bloch(scan))
+    tmp = out.with_name(f".{out.name}.tmp")
+    try:
+        ax.figure.savefig(tmp, format=fmt, dpi=120)
+        os.replace(tmp, out)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise InputError("--bloch-plot", f"cannot write {path!r} ({exc.strerror or exc})") from None
 
 
 # ---------------------------------------------------------------------- progress
@@ -232,9 +341,15 @@ def closed_form_notes(cf: Mapping | None) -> list[str]:
     return lines
 
 
-def json_report(an: PeriodicAnalysis, closed_form: Mapping | None = None) -> str:
-    """The ``--json`` report: ``an.to_dict()`` (plus ``closed_form`` when given) as
-    indented JSON with a final newline.
+def json_report(
+    an: PeriodicAnalysis,
+    closed_form: Mapping | None = None,
+    forces: MeasuredForces | dict | None = None,
+    bloch: BlochScan | None = None,
+) -> str:
+    """The ``--json`` report: ``an.to_dict()`` (plus ``closed_form``,
+    ``measured_forces`` and ``bloch_scan`` when given) as indented JSON with a final
+    newline.
 
     Raises
     ------
@@ -244,6 +359,10 @@ def json_report(an: PeriodicAnalysis, closed_form: Mapping | None = None) -> str
     report = an.to_dict()
     if closed_form is not None:
         report["closed_form"] = dict(closed_form)
+    if forces is not None:
+        report["measured_forces"] = to_jsonable(_forces_dict(forces, an.array.n_contacts))
+    if bloch is not None:
+        report["bloch_scan"] = to_jsonable(bloch.to_dict())
     try:
         return json.dumps(report, indent=2, allow_nan=False, default=_jsonable) + "\n"
     except ValueError as exc:
@@ -413,11 +532,113 @@ def _note_lines(notes: Any) -> list[str]:
     return [str(notes)]
 
 
+def _forces_section(mf: MeasuredForces | dict) -> list[RenderableType]:
+    out: list[RenderableType] = [_heading("Measured forces")]
+    if isinstance(mf, dict):
+        out.append(
+            Text(
+                f"  forces given on {mf['given']} of {mf['contacts']} contacts only: "
+                "not compared with the self-stresses"
+            )
+        )
+        return out
+    t = _table(show_header=False)
+    t.add_column("quantity", style="bold", no_wrap=True)
+    t.add_column("value", justify="right", no_wrap=True)
+    t.add_column("note", style="dim")
+    t.add_row("mean contact force", f"{mf.mean_force:.4g}", "force units")
+    t.add_row("force balance residual", _sci(mf.residual), "largest net force on a grain / mean")
+    t.add_row(
+        "outside the self-stresses",
+        _sci(mf.outside_self_stresses),
+        "relative norm of the part orthogonal to every self-stress",
+    )
+    t.add_row("pressure", f"{mf.pressure:.4g}", "-tr(sigma)/d of the Love-Weber stress")
+    if mf.unique:
+        t.add_row(
+            "prediction deviation",
+            _sci(mf.prediction_deviation),
+            "geometry-only forces vs measured, relative norm",
+        )
+        t.add_row(
+            "largest deviation",
+            _sci(mf.prediction_max_deviation),
+            "per contact, over the mean force",
+        )
+    else:
+        why = (
+            "no self-stress"
+            if mf.self_stresses == 0
+            else f"{mf.local_self_stresses} local self-stress(es): not unique"
+        )
+        t.add_row("geometry-only prediction", "-", why)
+    out += [t, Text("  sigma (tensile positive):"), Text(matrix_text(mf.stress, 6))]
+    return out
+
+
+def _bloch_section(scan: BlochScan) -> list[RenderableType]:
+    d = scan.dimension
+    out: list[RenderableType] = [_heading(f"Bloch scan ({scan.grid}^{d} points)")]
+    t = _table(show_header=False)
+    t.add_column("quantity", style="bold", no_wrap=True)
+    t.add_column("value", justify="right", no_wrap=True)
+    t.add_column("note", style="dim")
+    t.add_row(
+        "rigid in the box",
+        "yes" if scan.rigid_in_box else "no",
+        f"{int(scan.zero_modes[scan.at_zero])} zero mode(s) at k = 0 beyond translations",
+    )
+    t.add_row(
+        "rigid as a tiling",
+        "yes" if scan.rigid_tiling else Text("NO", style="bold yellow"),
+        f"{len(scan.flagged)} point(s) k != 0 with a Bloch zero mode",
+    )
+    c = scan.counting_zero_modes
+    if c:
+        beyond = scan.min_beyond_counting
+        t.add_row(
+            "zero modes forced by counting",
+            str(c),
+            f"at every k != 0 (equations - unknowns); {len(scan.beyond_counting)} point(s) "
+            f"with more, smallest value above them {_sci(beyond)}",
+        )
+    i = scan.min_away_index
+    if i is not None:
+        q = ", ".join(f"{v:g}" for v in scan.fractional[i])
+        t.add_row("min s_min(k), k != 0", _sci(scan.min_away), f"at q = ({q})")
+    t.add_row(
+        "tolerance",
+        _sci(scan.tolerance),
+        f"gap: kept {_sci(scan.smallest_kept)}, dropped {_sci(scan.largest_dropped)}",
+    )
+    out.append(t)
+    shown = scan.beyond_counting if c else scan.flagged
+    for j in shown[:8]:
+        q = ", ".join(f"{v:g}" for v in scan.fractional[j])
+        n = int(scan.zero_modes[j])
+        out.append(
+            Text(f"  {n} zero mode(s) at q = ({q}): s_min = {_sci(float(scan.smallest[j]))}")
+        )
+    if len(shown) > 8:
+        out.append(Text(f"  ... and {len(shown) - 8} more (see --json)"))
+    if not scan.clear:
+        out.append(
+            Text(
+                f"  warning: narrow singular-value gap around the zero-mode tolerance "
+                f"(ratio {_sci(scan.gap_ratio)})",
+                style="yellow",
+            )
+        )
+    return out
+
+
 def summary(
     an: PeriodicAnalysis,
     source: str = "",
     console: Console | None = None,
     notes: Any = None,
+    forces: MeasuredForces | dict | None = None,
+    bloch: BlochScan | None = None,
 ) -> str:
     """The readable summary of an analysis, rendered to a string.
 
@@ -430,6 +651,12 @@ def summary(
     console : rich.console.Console, optional
         Console whose settings (width, colour) are used; by default one on
         standard output, which emits no colour codes when that is not a terminal.
+    notes : str, list or mapping, optional
+        Lines shown under Notes.
+    forces : MeasuredForces or dict, optional
+        The measured-forces comparison (a section of its own).
+    bloch : BlochScan, optional
+        A Bloch scan (a section of its own).
 
     Returns
     -------
@@ -469,6 +696,10 @@ def summary(
                     style="yellow",
                 )
             )
+    if forces is not None:
+        parts += _forces_section(forces)
+    if bloch is not None:
+        parts += _bloch_section(bloch)
     notes = _note_lines(notes)
     if notes:
         parts.append(_heading("Notes"))
