@@ -45,6 +45,7 @@ nav:
   - Worked examples: examples.md
   - Command line: cli.md
   - File format and JSON output: format.md
+  - Measured forces and Bloch rigidity: forces.md
   - The contract: contract.md
   - Stress transmission: transmission.md
   - Ensembles of disordered arrays: ensembles.md
