@@ -514,7 +514,7 @@ def m_independence_table(m: MIndependence) -> Table:
         "k = 0 count of macroscopic stress degrees of freedom for M grains per cell: "
         "supercells S of generator arrays (listed in the order of increasing |det S|), "
         "exact and with every grain and contact moved independently (disordered, "
-        f"amplitude {DISORDER:g})",
+        f"amplitude {DISORDER:g} per grain, in primitive cell lengths)",
         [
             "array",
             "cell",
