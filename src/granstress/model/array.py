@@ -78,9 +78,12 @@ def _check_source_ids(value, M: int) -> tuple[str | int | None, ...] | None:
     """Source ids: one string, integer or None per grain."""
     if value is None:
         return None
-    ids = tuple(v.item() if isinstance(v, np.integer) else v for v in value)
+    ids = tuple(value)
     if len(ids) != M:
         raise InputError("grains[].source_id", f"must be {M} ids, one per grain")
+    if set(map(type, ids)) <= {int, str, type(None)}:
+        return ids
+    ids = tuple(v.item() if isinstance(v, np.integer) else v for v in ids)
     for i, v in enumerate(ids):
         if v is not None and (isinstance(v, bool) or not isinstance(v, str | int)):
             raise InputError(f"grains[{i}].source_id", "must be a string or an integer")
@@ -200,13 +203,15 @@ class PeriodicArray:
         names = tuple(self.names)
         if len(names) == 0:
             raise InputError("grains", "at least one grain is required")
-        seen: dict[str, int] = {}
-        for i, nm in enumerate(names):
-            if not isinstance(nm, str) or nm == "":
-                raise InputError(f"grains[{i}].name", "must be a non-empty string")
-            if nm in seen:
-                raise InputError(f"grains[{i}].name", f"duplicate grain name {nm!r}")
-            seen[nm] = i
+        seen: dict[str, int] = {nm: i for i, nm in enumerate(names)}
+        if len(seen) != len(names) or set(map(type, names)) != {str} or "" in seen:
+            seen = {}
+            for i, nm in enumerate(names):  # find the first bad name
+                if not isinstance(nm, str) or nm == "":
+                    raise InputError(f"grains[{i}].name", "must be a non-empty string")
+                if nm in seen:
+                    raise InputError(f"grains[{i}].name", f"duplicate grain name {nm!r}")
+                seen[nm] = i
         cen = _as_float(self.centers, "grains[].center", (len(names), d))
         _finite("grains[].center", cen)
         C = len(self.between)

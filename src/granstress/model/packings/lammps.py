@@ -178,11 +178,19 @@ class _Frame:
 
 
 def _frame_starts(lines: list[str]) -> list[int]:
-    return [k for k, line in enumerate(lines) if line.startswith("ITEM: TIMESTEP")]
+    """Line indices of the ``ITEM: TIMESTEP`` lines."""
+    if len(lines) < 1000:
+        return [k for k, line in enumerate(lines) if line.startswith("ITEM: TIMESTEP")]
+    # a large file: look only at the item lines (a fast C-level filter first)
+    items = [k for k, line in enumerate(lines) if line[:1] == "I"]
+    return [k for k in items if lines[k].startswith("ITEM: TIMESTEP")]
 
 
-def _parse_frame(lines: list[str], s: int, kind: str, index: int) -> _Frame:
-    """The frame starting at line ``s`` (``kind``: ``ATOMS`` or ``ENTRIES``)."""
+def _parse_frame(
+    lines: list[str], s: int, kind: str, index: int, next_start: int | None = None
+) -> _Frame:
+    """The frame starting at line ``s`` (``kind``: ``ATOMS`` or ``ENTRIES``), the next
+    frame starting at line ``next_start`` (None for the last)."""
     count_item = "ITEM: NUMBER OF ATOMS" if kind == "ATOMS" else "ITEM: NUMBER OF ENTRIES"
     where = f"frame {index}"
 
@@ -231,7 +239,7 @@ def _parse_frame(lines: list[str], s: int, kind: str, index: int) -> _Frame:
         raise InputError("file", f"{where} has no ITEM: BOX BOUNDS")
     start = k + 1
     rows = lines[start : start + count]
-    if len(rows) < count or any(r.startswith("ITEM:") for r in rows):
+    if len(rows) < count or (next_start is not None and next_start < start + count):
         got = next((i for i, r in enumerate(rows) if r.startswith("ITEM:")), len(rows))
         raise InputError("file", f"truncated: {where} has {got} of {count} {kind.lower()} lines")
     return _Frame(timestep, count, box_header, box_rows, columns, rows, start + 1)
@@ -274,7 +282,7 @@ def read_dump(path: str | os.PathLike[str], frame: int | None = None) -> RawPack
     if not starts:
         raise InputError("file", "no 'ITEM: TIMESTEP' line: not a LAMMPS text dump")
     k, s = _select(starts, frame, "the dump")
-    fr = _parse_frame(lines, s, "ATOMS", k)
+    fr = _parse_frame(lines, s, "ATOMS", k, starts[k + 1] if k + 1 < len(starts) else None)
     if fr.count == 0:
         raise InputError("file", f"frame {k} has no atoms")
     lattice, origin = box_from_bounds(fr.box_header, fr.box_rows)
@@ -514,7 +522,8 @@ def read_dump_local(
     else:
         k, s = _select(starts, frame, "the contact file")
     try:
-        fr = _parse_frame(lines, s, "ENTRIES", k)
+        nxt = starts[k + 1] if k + 1 < len(starts) else None
+        fr = _parse_frame(lines, s, "ENTRIES", k, nxt)
     except InputError as exc:
         raise InputError("contacts", f"{exc.field}: {exc.message}") from None
     cols = list(fr.columns)

@@ -127,6 +127,15 @@ class PackingInfo:
         return out
 
 
+def _mul(x: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """``x @ m`` for many rows and a tiny ``m`` (d x d) without BLAS threads.
+
+    (A multi-threaded BLAS call on a (10^6, 3) x (3, 3) product is slower than this
+    single pass, and much slower on a busy machine.)
+    """
+    return np.einsum("ij,jk->ik", x, m)
+
+
 # ---------------------------------------------------------------------- geometry
 def _lattice(lattice) -> np.ndarray:
     try:
@@ -160,7 +169,7 @@ def wrap(lattice: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.nda
     cells : numpy.ndarray of int, shape (M, d)
         The cell of every input centre.
     """
-    s = positions @ np.linalg.inv(lattice)
+    s = _mul(positions, np.linalg.inv(lattice))
     cells = np.floor(s)
     s = s - cells
     # round-off can give s == 1.0 exactly
@@ -168,7 +177,7 @@ def wrap(lattice: np.ndarray, positions: np.ndarray) -> tuple[np.ndarray, np.nda
     if up.any():
         s[up] -= 1.0
         cells[up] += 1.0
-    return s @ lattice, cells.astype(np.int64)
+    return _mul(s, lattice), cells.astype(np.int64)
 
 
 def minimum_image_offsets(
@@ -193,14 +202,14 @@ def minimum_image_offsets(
     """
     L = np.asarray(lattice, dtype=float)
     d = L.shape[0]
-    ds = (positions[j] - positions[i]) @ np.linalg.inv(L)
+    ds = _mul(positions[j] - positions[i], np.linalg.inv(L))
     n0 = -np.rint(ds)
     shifts = np.array(np.meshgrid(*[[-1, 0, 1]] * d, indexing="ij")).reshape(d, -1).T
     best = None
     best_len = None
     for sh in shifts:
         n = n0 + sh
-        length = np.linalg.norm((ds + n) @ L, axis=1)
+        length = np.linalg.norm(_mul(ds + n, L), axis=1)
         if best is None:
             best, best_len = n.copy(), length
         else:
@@ -250,7 +259,7 @@ def find_contacts(
     rc = 2.0 * float(r.max()) + float(gap)
     xw, _ = wrap(L, x)
     Linv = np.linalg.inv(L)
-    s = xw @ Linv
+    s = _mul(xw, Linv)
     # distance between the planes s_i = const per unit of s_i is 1 / |Linv[:, i]|
     w = rc * np.linalg.norm(Linv, axis=0)
     K = np.floor(w).astype(int) + 1
@@ -273,7 +282,7 @@ def find_contacts(
             keep = keep & axis_mask[i, int(n[i])]
         if keep.any():
             idx = np.flatnonzero(keep)
-            pad_x.append((s[idx] + n) @ L)
+            pad_x.append(_mul(s[idx] + n, L))
             pad_orig.append(idx)
             pad_shift.append(np.broadcast_to(n, (idx.size, d)).astype(np.int64))
     X = np.concatenate(pad_x)
@@ -307,7 +316,9 @@ def find_contacts(
     keep = (a < b) | ((a == b) & (first > 0))
     keep &= dist < r[a] + r[b] + gap
     a, b, n, dist = a[keep], b[keep], n[keep], dist[keep]
-    order = np.lexsort((*(n[:, k] for k in range(d - 1, -1, -1)), b, a))
+    # grouped by grain pair (a, b); the rare pairs with several images keep the
+    # (deterministic) order of the tree query
+    order = np.argsort(a * np.int64(M) + b, kind="stable")
     return a[order], b[order], n[order], dist[order]
 
 
@@ -545,7 +556,7 @@ def sphere_packing(
             forces = f[first]
     if ci.size == 0:
         raise InputError("contacts", "no two grains touch (try a larger gap)")
-    branch = xw[cj] + off @ L - xw[ci]
+    branch = xw[cj] + _mul(off.astype(float), L) - xw[ci]
     length = np.linalg.norm(branch, axis=1)
     self_cell = (ci == cj) & ~np.any(off, axis=1)
     if self_cell.any():
@@ -589,7 +600,7 @@ def sphere_packing(
             arr_forces = f if f.ndim == 1 else np.einsum("ij,ij->i", f, unit)
     array = PeriodicArray(
         lattice=L,
-        names=tuple(names[k] for k in kept),
+        names=tuple([names[k] for k in kept.tolist()]),
         centers=xw[kept],
         between=np.stack([new_index[ci], new_index[cj]], axis=1),
         offsets=off,
@@ -598,7 +609,7 @@ def sphere_packing(
         friction=np.full(C, bool(friction)),
         description=description,
         radii=r[kept],
-        source_ids=None if ids is None else tuple(ids[k] for k in kept),
+        source_ids=None if ids is None else tuple([ids[k] for k in kept.tolist()]),
         forces=arr_forces,
     )
     n_kept = int(kept.size)
