@@ -1,6 +1,7 @@
 """Benchmark of ensemble throughput: realisations per second of ``granstress ensemble run``
 on a local Dask cluster with 1 and 2 workers, against the same realisations computed
-one after the other in this process (the baseline, measured in the same run).
+one after the other in this process, numpy single-threaded like the workers (the
+baseline, measured in the same run).
 
 Alone: ``.venv/bin/python bench/ensembles.py [--quick] [--out FILE]``. The spec is
 disordered triangular and honeycomb supercells (``--quick``: smaller and fewer). The
@@ -8,13 +9,16 @@ cluster times include starting the cluster and writing every row to the store, s
 the ratio to the baseline is what a user gets; the store of every run is compared
 with the baseline's rows (they must be identical).
 
-Printed: a Markdown table (wall time, realisations per second, ratio to the baseline).
+Printed: a Markdown table (wall time, realisations per second, ratio to the baseline,
+and the busy time: the sum of the realisations' own build and analysis times, so that
+wall time minus busy time per worker is the cluster's overhead).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -22,6 +26,11 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "src"))
+
+# The baseline runs numpy single-threaded, like the cluster's workers (Dask sets these
+# for the processes it starts): the comparison is per core, and the rows are identical.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
 
 SPEC = """
 [[family]]
@@ -66,6 +75,9 @@ def run(quick: bool) -> list[dict]:
     def strip(rows: list[dict]) -> list[dict]:
         return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
 
+    def busy(rows: list[dict]) -> float:
+        return float(sum((r["build_s"] or 0.0) + (r["analyze_s"] or 0.0) for r in rows))
+
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         st = Store(tmp)
@@ -73,7 +85,8 @@ def run(quick: bool) -> list[dict]:
         for t in tasks:
             st.write(R.compute(t))
         base_s = time.perf_counter() - t0
-        want = strip(st.rows())
+        got = st.rows()
+        want = strip(got)
     rows = [
         {
             "configuration": "serial, in process (baseline)",
@@ -81,6 +94,7 @@ def run(quick: bool) -> list[dict]:
             "seconds": base_s,
             "per_second": len(tasks) / base_s,
             "ratio": 1.0,
+            "busy_s": busy(got),
             "identical": True,
         }
     ]
@@ -89,7 +103,8 @@ def run(quick: bool) -> list[dict]:
             t0 = time.perf_counter()
             run_ensemble(spec, tmp, workers=workers, progress=False)
             sec = time.perf_counter() - t0
-            same = strip(Store(tmp).rows()) == want
+            got = Store(tmp).rows()
+            same = strip(got) == want
         rows.append(
             {
                 "configuration": f"LocalCluster, {workers} worker{'s' if workers > 1 else ''}",
@@ -97,6 +112,7 @@ def run(quick: bool) -> list[dict]:
                 "seconds": sec,
                 "per_second": len(tasks) / sec,
                 "ratio": base_s / sec,
+                "busy_s": busy(got),
                 "identical": same,
             }
         )
@@ -107,13 +123,14 @@ def table(rows: list[dict]) -> str:
     """Markdown table of the rows."""
     out = [
         "| configuration | realisations | wall (s) | realisations/s | speed vs baseline "
-        "| same rows |",
-        "|---|---:|---:|---:|---:|---|",
+        "| busy (s) | same rows |",
+        "|---|---:|---:|---:|---:|---:|---|",
     ]
     for r in rows:
         out.append(
             f"| {r['configuration']} | {r['realisations']} | {r['seconds']:.1f} "
-            f"| {r['per_second']:.2f} | {r['ratio']:.2f} | {'yes' if r['identical'] else 'NO'} |"
+            f"| {r['per_second']:.2f} | {r['ratio']:.2f} | {r['busy_s']:.1f} "
+            f"| {'yes' if r['identical'] else 'NO'} |"
         )
     return "\n".join(out)
 

@@ -90,8 +90,8 @@ class StudySize:
 #: hours on two cores).
 SIZES: dict[str, StudySize] = {
     "quick": StudySize((5, 7), (3,), (0.02, 0.1), 4),
-    "default": StudySize((5, 11, 29), (3, 5), (0.02, 0.1), 8),
-    "full": StudySize((5, 10, 20, 40, 70), (3, 5, 9, 15), (0.01, 0.02, 0.05, 0.1, 0.2), 24),
+    "default": StudySize((5, 11, 29), (3, 5), (0.005, 0.02, 0.1), 6),
+    "full": StudySize((5, 10, 20, 40, 70), (3, 5, 9, 15), (0.005, 0.01, 0.02, 0.05, 0.1), 24),
 }
 
 
