@@ -90,14 +90,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     spec = load_spec(args.spec)
     workers = _positive(args.workers) if args.workers is not None else None
     source = Path(args.spec).read_text()
-    res = run_ensemble(
-        spec,
-        args.store,
-        workers=workers,
-        scheduler=args.scheduler,
-        progress=not args.no_progress,
-        source=source,
-    )
+    try:
+        res = run_ensemble(
+            spec,
+            args.store,
+            workers=workers,
+            scheduler=args.scheduler,
+            progress=not args.no_progress,
+            source=source,
+        )
+    except OSError as exc:
+        where = exc.filename or args.store
+        raise InputError("--store", f"cannot write {str(where)!r}: {exc.strerror}") from None
     if args.json:
         sys.stdout.write(dumps(res.to_dict()) + "\n")
     else:
