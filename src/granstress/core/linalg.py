@@ -273,8 +273,102 @@ def norm_estimate(A, iters: int = 40, seed: int = 0) -> float:
     return float(s)
 
 
-def sparse_lu(F, scale: float = 1.0, seed: int = 0):
-    """SuperLU factorisation of a square sparse matrix with a COLAMD column ordering.
+def nested_dissection(A, coords: np.ndarray, scale: np.ndarray, leaf: int = 16) -> np.ndarray:
+    """Column ordering of a sparse matrix by geometric nested dissection of its rows.
+
+    The rows (equations) carry positions ``coords`` (fractional coordinates in the
+    periodic cell, in [0, 1)); a set of rows is split at the median of its longest
+    extent (fractional extent times ``scale``, the lengths of the cell vectors), and the
+    columns touching rows on both sides (the contacts across the cut, and across the
+    periodic boundary) are ordered after both halves, recursively. This bounds the
+    fill of an LU with partial pivoting by that of a nested-dissection Cholesky
+    factor of ``A^T A``, which for a d-dimensional network grows like that of a
+    d-dimensional mesh.
+
+    Parameters
+    ----------
+    A : sparse array, shape (m, n)
+    coords : ndarray, shape (m, d)
+    scale : ndarray, shape (d,)
+    leaf : int
+        Sets of at most this many columns are not split further.
+
+    Returns
+    -------
+    ndarray of int, shape (n,)
+        A permutation of the columns.
+    """
+    import scipy.sparse as sp
+
+    A = sp.csc_array(A)
+    m, n = A.shape
+    indptr, indices = A.indptr, A.indices
+    side = np.zeros(m, dtype=np.int64)
+    parts: list[np.ndarray] = []
+    # explicit stack of (columns, rows, is_separator); separators are emitted after
+    # their two halves (post-order)
+    stack: list[tuple[np.ndarray, np.ndarray | None]] = [(np.arange(n), np.arange(m))]
+    while stack:
+        cols, rows = stack.pop()
+        if rows is None:  # a separator (or leaf) to emit
+            parts.append(cols)
+            continue
+        if len(cols) <= leaf or len(rows) < 2:
+            parts.append(cols)
+            continue
+        c = coords[rows]
+        ext = (c.max(axis=0) - c.min(axis=0)) * scale
+        ax = int(np.argmax(ext))
+        med = np.median(c[:, ax])
+        left = c[:, ax] < med
+        if left.all() or not left.any():
+            parts.append(cols)
+            continue
+        side[rows[left]] = 0
+        side[rows[~left]] = 1
+        lens = indptr[cols + 1] - indptr[cols]
+        starts = indptr[cols]
+        idx = np.repeat(starts - np.cumsum(lens) + lens, lens) + np.arange(int(lens.sum()))
+        cid = np.repeat(np.arange(len(cols)), lens)
+        right_count = np.bincount(cid, weights=side[indices[idx]], minlength=len(cols))
+        in_left = right_count == 0
+        in_right = right_count == lens
+        sep = ~(in_left | in_right)
+        # post-order: left half, right half, separator -> push in reverse
+        stack.append((cols[sep], None))
+        stack.append((cols[in_right], rows[~left]))
+        stack.append((cols[in_left], rows[left]))
+    order = np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
+    return order.astype(np.int64)
+
+
+class PermutedLU:
+    """LU of ``F[:, perm]`` (SuperLU, no further column ordering) solving with F.
+
+    Parameters
+    ----------
+    lu : scipy.sparse.linalg.SuperLU
+        Factorisation of ``F[:, perm]``.
+    perm : ndarray of int
+    """
+
+    def __init__(self, lu, perm: np.ndarray) -> None:
+        self.lu = lu
+        self.perm = perm
+
+    def solve(self, b: np.ndarray, trans: str = "N") -> np.ndarray:
+        """``F^{-1} b`` (``trans="N"``) or ``F^{-T} b`` (``trans="T"``)."""
+        if trans == "N":
+            y = self.lu.solve(b)
+            x = np.empty_like(y)
+            x[self.perm] = y
+            return x
+        return self.lu.solve(b[self.perm], trans="T")
+
+
+def sparse_lu(F, scale: float = 1.0, seed: int = 0, perm: np.ndarray | None = None):
+    """SuperLU factorisation of a square sparse matrix with a COLAMD column ordering,
+    or with the column ordering ``perm`` (then a :class:`PermutedLU`).
 
     A matrix that is singular in floating point factorises (its smallest pivots are
     round-off); only an exactly zero pivot stops SuperLU. Then the non-zeros are
@@ -297,20 +391,28 @@ def sparse_lu(F, scale: float = 1.0, seed: int = 0):
     from scipy.sparse.linalg import splu
 
     F = sp.csc_array(F, dtype=float)
+    spec = "COLAMD"
+    if perm is not None:
+        F = sp.csc_array(F[:, perm])
+        spec = "NATURAL"
+
+    def wrap(lu):
+        return lu if perm is None else PermutedLU(lu, perm)
+
     try:
-        return splu(F, permc_spec="COLAMD")
+        return wrap(splu(F, permc_spec=spec))
     except RuntimeError:
         pass
     rng = np.random.default_rng(seed)
     G = F.copy()
     G.data = G.data + 1e-13 * max(scale, 1.0) * rng.standard_normal(G.nnz)
     try:
-        return splu(G, permc_spec="COLAMD")
+        return wrap(splu(G, permc_spec=spec))
     except RuntimeError:
         pass
     n = F.shape[0]
     d = 1e-13 * max(scale, 1.0) * (1.0 + rng.random(n))
-    return splu((G + sp.diags_array(d)).tocsc(), permc_spec="COLAMD")
+    return wrap(splu((G + sp.diags_array(d)).tocsc(), permc_spec=spec))
 
 
 def _ritz(A, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -459,6 +561,8 @@ def sparse_subspaces(
     max_k: int | None = None,
     seed: int = 0,
     translations: int = 0,
+    row_coords: np.ndarray | None = None,
+    cell_scale: np.ndarray | None = None,
 ) -> Subspaces:
     """Null spaces of a large sparse matrix from one sparse LU.
 
@@ -496,6 +600,11 @@ def sparse_subspaces(
         Seed of the random blocks and borders (results are deterministic).
     translations : int
         Known minimum left nullity (d for the equilibrium matrix of a periodic array).
+    row_coords : ndarray, shape (m, d), optional
+        Positions of the rows (fractional coordinates in the cell): the columns are then
+        ordered by :func:`nested_dissection` (with ``cell_scale``, the lengths of the
+        cell vectors) instead of COLAMD, which cuts the fill-in of 3D networks.
+    cell_scale : ndarray, shape (d,), optional
 
     Returns
     -------
@@ -526,7 +635,12 @@ def sparse_subspaces(
         F = A.tocsc()
     N = F.shape[0]
     max_k = N if max_k is None else min(max_k, N)
-    lu = sparse_lu(F, smax, seed)
+    perm = None
+    if row_coords is not None:
+        scale = np.ones(row_coords.shape[1]) if cell_scale is None else cell_scale
+        perm = nested_dissection(A, np.asarray(row_coords), np.asarray(scale))
+        perm = np.concatenate([perm, np.arange(n, N)])  # border columns last
+    lu = sparse_lu(F, smax, seed, perm)
     right_F, left_F, dropped, kept, res_left = _square_null(F, lu, cap, floor, kmin, k0, max_k, rng)
     s_short = right_F.shape[1]
     if m == n:
@@ -547,12 +661,18 @@ def sparse_subspaces(
         if m > n:
             # M = [[A, Bl], [right^T, 0]],  M^T [w; v] = [0; e_j]  ->  A^T w = 0
             M = sp.block_array([[A, Bl], [sp.csr_array(right.T), None]], format="csc")
-            W = sparse_lu(M, smax, seed).solve(rhs, trans="T")[:m]
+            pm = (
+                None if perm is None else np.concatenate([perm[perm < n], np.arange(n, M.shape[1])])
+            )
+            W = sparse_lu(M, smax, seed, pm).solve(rhs, trans="T")[:m]
             left = _orthonormal(W)
         else:
             # M = [[A, left], [Bl^T, 0]],  M [x; y] = [0; e_j]  ->  A x = 0
             M = sp.block_array([[A, sp.csr_array(left)], [Bl.T, None]], format="csc")
-            X = sparse_lu(M, smax, seed).solve(rhs)[:n]
+            pm = (
+                None if perm is None else np.concatenate([perm[perm < n], np.arange(n, M.shape[1])])
+            )
+            X = sparse_lu(M, smax, seed, pm).solve(rhs)[:n]
             right = _orthonormal(X)
         res = 0.0
         for side, mat in ((right, A), (left, A.T)):
