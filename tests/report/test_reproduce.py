@@ -26,6 +26,7 @@ SECTION_KEYS = [
     "transmission",
     "mohr",
     "disorder",
+    "forcelaws",
 ]
 
 

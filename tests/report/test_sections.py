@@ -20,6 +20,7 @@ KEYS = [
     "transmission",
     "mohr",
     "disorder",
+    "forcelaws",
 ]
 
 

@@ -16,6 +16,7 @@ from granstress.report.sections import (
     cubic,
     disorder,
     fcc,
+    forcelaws,
     friction,
     mohr,
     transmission,
@@ -86,6 +87,13 @@ SECTIONS: tuple[SectionSpec, ...] = (
         disorder.PAPER,
         (),
         disorder.compute,
+    ),
+    SectionSpec(
+        "forcelaws",
+        "Force laws: harmonic and Hertzian jammed packings against the geometry",
+        forcelaws.PAPER,
+        (),
+        forcelaws.compute,
     ),
 )
 
