@@ -84,3 +84,14 @@ def test_the_documented_full_spec_is_the_sections():
 
     path = Path(__file__).resolve().parents[2] / "docs" / "disorder-full.toml"
     assert path.read_text() == disorder.spec_text("full")
+
+
+def test_primitive_cells_are_the_disorder_free_references():
+    prim = {p.family: p for p in disorder.primitives()}
+    assert {p.class_ for p in prim.values()} == {"GL"}
+    assert prim["fcc"].rays_deg == () and prim["fcc"].separation_deg is None
+    # the honeycomb's law has one ray along c (eq. of the friction section: c x sigma x ...)
+    c = np.array(disorder.LATTICES[1][2]["c"])
+    along_c = np.degrees(np.arctan2(c[1], c[0])) % 180
+    assert min(abs(a - along_c) for a in prim["honeycomb"].rays_deg) < 1e-6
+    assert 0 < prim["honeycomb"].separation_deg < prim["triangular"].separation_deg <= 90

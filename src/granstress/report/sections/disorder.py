@@ -35,6 +35,8 @@ from granstress.ensembles.runner import default_workers, run
 from granstress.ensembles.spec import parse_spec
 from granstress.ensembles.store import Store
 from granstress.ensembles.summary import Fit, Group, Summary, fit_power_law, summarise
+from granstress.model import generators
+from granstress.periodic.analysis import analyze
 from granstress.plot.ensembles import plot as plot_spread
 from granstress.report import figures as F
 from granstress.report.core import Check, Figure, Section, Settings, Table, count_check, flag_check
@@ -286,6 +288,42 @@ def crossover(summary: Summary) -> tuple[list[Crossover], list[Fit]]:
     return out, fits
 
 
+@dataclass(frozen=True)
+class Primitive:
+    """The law of a lattice's primitive cell (the disorder-free reference).
+
+    Attributes
+    ----------
+    family : str
+    class_ : str
+    rays_deg : tuple of float
+        2D ray angles (degrees), empty in 3D or for an elliptic law.
+    """
+
+    family: str
+    class_: str
+    rays_deg: tuple[float, ...]
+
+    @property
+    def separation_deg(self) -> float | None:
+        """Angle between the two rays (degrees, at most 90), or None."""
+        if len(self.rays_deg) != 2:
+            return None
+        d = abs(self.rays_deg[1] - self.rays_deg[0]) % 180.0
+        return min(d, 180.0 - d)
+
+
+def primitives() -> list[Primitive]:
+    """The class and rays of every lattice's primitive cell."""
+    out = []
+    for family, gen, params in LATTICES:
+        an = analyze(generators.generate(gen, **params))
+        ch = an.characteristics
+        rays = tuple(float(a) for a in ch.angles_deg) if ch is not None else ()
+        out.append(Primitive(family, an.class_, rays))
+    return out
+
+
 # ------------------------------------------------------------------- checks
 def disorder_checks(s: Study) -> list[Check]:
     """What must hold of every disordered cell, and of the ensemble machinery.
@@ -364,6 +402,7 @@ def groups_table(s: Study) -> Table:
                 g.ok,
                 ", ".join(f"{k} {v}" for k, v in g.classes.items()),
                 f"{g.elliptic}/{g.elliptic + g.hyperbolic}" if g.hyperbolic + g.elliptic else "-",
+                ", ".join(f"{a:.1f}" for a in g.ray_mean_deg) or "-",
                 _pm(g.ray_spread_deg, g.ray_spread_err_deg),
                 _pm(g.N_spread, g.N_spread_err),
             ]
@@ -379,6 +418,7 @@ def groups_table(s: Study) -> Table:
             "realisations",
             "classes",
             "elliptic",
+            "mean rays (deg)",
             "ray spread (deg)",
             "N spread",
         ],
@@ -478,7 +518,9 @@ def figures(s: Study) -> list[Figure]:
     ]
 
 
-def findings(s: Study, cs: list[Crossover], fits: list[Fit]) -> list[str]:
+def findings(
+    s: Study, cs: list[Crossover], fits: list[Fit], prim: list[Primitive] | None = None
+) -> list[str]:
     """The plain statement of what was found, from the numbers."""
     ok = [r for r in s.rows if r["error"] is None]
     classes = sorted({r["class"] for r in ok})
@@ -492,6 +534,22 @@ def findings(s: Study, cs: list[Crossover], fits: list[Fit]) -> list[str]:
             else "not every cell is GL."
         )
     ]
+    if prim:
+        parts = []
+        for p in prim:
+            if p.separation_deg is None:
+                parts.append(f"{p.family} {p.class_} (no rays)")
+            else:
+                rays = " and ".join(f"{a:.1f}" for a in p.rays_deg)
+                parts.append(
+                    f"{p.family} {p.class_}, rays at {rays} deg ({p.separation_deg:.1f} apart)"
+                )
+        out.append(
+            "Primitive cells (no disorder): "
+            + "; ".join(parts)
+            + ". Two rays close together are near the parabolic boundary, beyond which a "
+            "small change of N makes the law elliptic."
+        )
     ell = []
     for se in s.summary.series:
         if se.family == "fcc":
@@ -568,11 +626,12 @@ def compute(sec: Section, st: Settings) -> None:
     """Run the study, check it, tabulate and plot it, and state what was found."""
     s = study(st)
     cs, fits = crossover(s.summary)
+    prim = primitives()
     sec.text.append(TEXT)
     sec.checks += disorder_checks(s)
     sec.tables += [groups_table(s), scaling_table(s), crossover_table(cs, fits)]
     sec.figures += figures(s)
-    sec.notes += findings(s, cs, fits)
+    sec.notes += findings(s, cs, fits, prim)
     sec.results["size"] = s.size
     sec.results["study"] = {
         "lattices": [f for f, _, _ in LATTICES],
@@ -597,18 +656,23 @@ def compute(sec: Section, st: Settings) -> None:
         for c in cs
     ]
     sec.results["crossover_fits"] = [f.to_dict() for f in fits]
+    sec.results["primitive"] = [
+        {"family": p.family, "class": p.class_, "rays_deg": list(p.rays_deg)} for p in prim
+    ]
 
 
 __all__ = [
     "LATTICES",
     "SIZES",
     "Crossover",
+    "Primitive",
     "Study",
     "StudySize",
     "compute",
     "crossover",
     "disorder_checks",
     "findings",
+    "primitives",
     "spec_text",
     "study",
 ]
