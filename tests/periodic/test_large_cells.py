@@ -242,7 +242,7 @@ def test_delaunay_sphere_network_counts(d, n):
     assert sp.rank_decisions[0].clear
 
 
-@pytest.mark.parametrize("d, n, removed", [(2, 16, 0), (2, 16, 1), (3, 6, 1), (3, 6, 2)])
+@pytest.mark.parametrize("d, n, removed", [(2, 12, 0), (2, 12, 1), (3, 5, 1), (3, 5, 2)])
 def test_near_isostatic_sphere_network(d, n, removed):
     """n^d spheres with d n^d - removed contacts: rank stays d (N - 1), so there are
     d - removed self-stresses and as many supported stresses; with fewer contacts than

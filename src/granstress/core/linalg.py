@@ -68,6 +68,8 @@ class RankDecision:
     #: null vectors accepted (both sides), and the gap ratio a clear decision needs
     residual: float | None = None
     required_gap: float | None = None
+    #: sparse path only: the largest singular value the relative numbers refer to
+    s_max: float | None = None
 
     @property
     def gap_ratio(self) -> float:
@@ -82,7 +84,13 @@ class RankDecision:
         with every null vector a true one when that is set)."""
         if self.required_gap is not None:
             ok_res = self.residual is None or self.residual <= NULL_RESIDUAL_RTOL
-            return bool(self.gap_ratio >= self.required_gap and ok_res)
+            # a kept value at the level of round-off is no evidence of a non-zero one
+            ok_kept = (
+                self.smallest_kept is None
+                or self.s_max is None
+                or self.smallest_kept > NULL_RESIDUAL_RTOL * self.s_max
+            )
+            return bool(self.gap_ratio >= self.required_gap and ok_res and ok_kept)
         return bool(self.gap_ratio > 1.0 / np.sqrt(self.rtol))
 
     def warning(self) -> str | None:
@@ -102,6 +110,12 @@ class RankDecision:
         if self.required_gap is not None:
             msg += f", {self.required_gap:.0e} needed"
         msg += ")"
+        if (
+            self.s_max is not None
+            and self.smallest_kept is not None
+            and self.smallest_kept <= NULL_RESIDUAL_RTOL * self.s_max
+        ):
+            msg += "; the smallest kept value is at the level of round-off"
         if self.residual is not None and self.residual > NULL_RESIDUAL_RTOL:
             msg += (
                 f"; a null vector accepted has relative residual {self.residual:.1e}, "
@@ -127,6 +141,8 @@ class RankDecision:
             out["residual"] = self.residual
         if self.required_gap is not None:
             out["required_gap"] = self.required_gap
+        if self.s_max is not None:
+            out["s_max"] = self.s_max
         return out
 
 
@@ -693,6 +709,7 @@ def sparse_subspaces(
         rtol,
         residual=res / max(smax, 1e-300),
         required_gap=SPARSE_GAP_MIN,
+        s_max=smax,
     )
     if dec.residual > NULL_RESIDUAL_RTOL and m != n:
         raise ValueError(
