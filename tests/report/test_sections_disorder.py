@@ -64,6 +64,10 @@ def test_crossover_is_linear_response_and_its_extrapolation():
     # A_c = 0.01 * 10 / s(0.01) = sqrt(M) / 100, hence exponent +1/2
     for c in cs:
         assert abs(c.amplitude_c - np.sqrt(c.size) / 100) < 1e-12
+    # the measured spread crosses 10 degrees between the two amplitudes at M = 25 (2 -> 20
+    # degrees) but not at M = 400 (0.5 -> 5 degrees)
+    by = {c.size: c for c in cs}
+    assert by[25].bracket == (0.01, 0.1) and by[400].bracket is None
     (fit,) = fits
     assert abs(fit.exponent - 0.5) < 1e-9 and fit.quantity == "tri"
 

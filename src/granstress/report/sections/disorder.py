@@ -233,6 +233,9 @@ class Crossover:
         extrapolated spread reaches :data:`CROSSOVER_DEG`, and its error.
     spread_hi : float or None
         The measured spread at ``A_hi`` (degrees).
+    bracket : tuple of float or None
+        The consecutive amplitudes between which the measured spread crosses
+        :data:`CROSSOVER_DEG` (None when it does not within the study).
     """
 
     family: str
@@ -243,6 +246,7 @@ class Crossover:
     amplitude_c: float | None
     amplitude_c_err: float | None
     spread_hi: float | None
+    bracket: tuple[float, float] | None = None
 
 
 def crossover(summary: Summary) -> tuple[list[Crossover], list[Fit]]:
@@ -280,7 +284,14 @@ def crossover(summary: Summary) -> tuple[list[Crossover], list[Fit]]:
                 ac = lo * CROSSOVER_DEG / slo
                 ac_err = ac * elo / slo
                 pts.append((M, ac, ac_err))
-            out.append(Crossover(family, M, (lo, hi), ratio, ratio_err, ac, ac_err, shi))
+            amps = sorted(gs)
+            spreads = [gs[a].ray_spread_deg for a in amps]
+            bracket = None
+            for a0, a1, s0, s1 in zip(amps, amps[1:], spreads, spreads[1:], strict=False):
+                if s0 is not None and s1 is not None and s0 < CROSSOVER_DEG <= s1:
+                    bracket = (a0, a1)
+                    break
+            out.append(Crossover(family, M, (lo, hi), ratio, ratio_err, ac, ac_err, shi, bracket))
         if pts:
             fits.append(
                 fit_power_law([p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts], family)
@@ -478,6 +489,7 @@ def crossover_table(cs: list[Crossover], fits: list[Fit]) -> Table:
             _pm(c.ratio, c.ratio_err, ".2f"),
             _pm(c.spread_hi, None),
             _pm(c.amplitude_c, c.amplitude_c_err, ".3f"),
+            f"{c.bracket[0]:g} - {c.bracket[1]:g}" if c.bracket else "not within the study",
             _pm(fit_of[c.family].exponent, fit_of[c.family].exponent_err, ".2f")
             if c.family in fit_of
             else "-",
@@ -487,9 +499,19 @@ def crossover_table(cs: list[Crossover], fits: list[Fit]) -> Table:
     return Table(
         "Crossover: (spread/amplitude at the largest amplitude) over (spread/amplitude at "
         "the smallest), 1 in linear response; and the amplitude A_c at which the linear "
-        f"extrapolation of the small-amplitude spread reaches {CROSSOVER_DEG:g} degrees, "
-        "with the exponent of A_c against M (+1/2 if the small-amplitude spread self-averages)",
-        ["lattice", "M", "amplitudes", "ratio", "spread at A_hi (deg)", "A_c", "A_c ~ M^"],
+        f"extrapolation of the small-amplitude spread reaches {CROSSOVER_DEG:g} degrees, the "
+        "consecutive amplitudes between which the measured spread crosses it, and the "
+        "exponent of A_c against M (+1/2 if the small-amplitude spread self-averages)",
+        [
+            "lattice",
+            "M",
+            "amplitudes",
+            "ratio",
+            "spread at A_hi (deg)",
+            "A_c (extrapolated)",
+            "measured crossing",
+            "A_c ~ M^",
+        ],
         rows,
         key="disorder_crossover",
     )
@@ -652,6 +674,7 @@ def compute(sec: Section, st: Settings) -> None:
             "ratio_err": c.ratio_err,
             "amplitude_c": c.amplitude_c,
             "amplitude_c_err": c.amplitude_c_err,
+            "bracket": list(c.bracket) if c.bracket else None,
         }
         for c in cs
     ]
