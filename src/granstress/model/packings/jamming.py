@@ -65,6 +65,10 @@ FIRE_FTOL = 1e-7
 #: ... and the stages on the way there (Newton is tried after each).
 FIRE_STAGES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, FIRE_FTOL)
 
+#: Minimisations to a goal of at least this residual use FIRE alone (Newton steps
+#: pay off only near a settled contact network).
+NEWTON_GOAL = 1e-3
+
 #: A minimisation down to round-off stops once Newton has brought the residual within
 #: this factor of :func:`roundoff_floor`.
 ROUNDOFF_GOAL = 10.0
@@ -99,6 +103,9 @@ DT_FACTOR = 0.5
 #: The pressure search ends when the bracket [phi below, phi above] of the target
 #: is narrower than this (relative): p(phi) jumps over the target there.
 BRACKET_RTOL = 1e-9
+
+#: Largest relative change of the packing fraction in one rescaling.
+MAX_STEP = 0.03
 
 #: A state found this many minimisations ago no longer bounds the search.
 BRACKET_AGE = 6
@@ -668,7 +675,8 @@ def minimise(
     """FIRE and Newton alternately, with FIRE tolerances tightening by tens.
 
     FIRE relaxes to ``FIRE_STAGES[k]`` (largest net force over the mean contact
-    force); Newton steps on the backbone then try to finish. The loop ends as soon
+    force); Newton steps on the backbone then try to finish (not for a coarse
+    ``goal >= NEWTON_GOAL``, where FIRE stops at the goal). The loop ends as soon
     as the residual is at most ``goal``; with ``goal = 0`` it ends once Newton has
     stalled at round-off after FIRE reached ``FIRE_FTOL``.
 
@@ -696,6 +704,10 @@ def minimise(
         c = system.contacts(x)
         if len(c["f"]) == 0:  # unjammed
             st.residual = 0.0
+            return x, st
+        if goal >= NEWTON_GOAL:  # a coarse minimisation: FIRE alone is cheaper
+            unit = _scale(c)
+            st.residual = float(np.max(np.abs(system.net_forces(x, c)))) / unit
             return x, st
         x, nn, res = newton(system, x)
         st.newton_steps += nn
@@ -1037,6 +1049,8 @@ def _next_fraction(
             guess = max(guess, lo * 1.01)
         else:
             guess = min(guess, hi * 0.999)
+    # never more than MAX_STEP (relative) at once
+    guess = min(max(guess, phi * (1.0 - MAX_STEP)), phi * (1.0 + MAX_STEP))
     return float(min(max(guess, 1e-3), 0.99))
 
 

@@ -304,6 +304,11 @@ class LammpsSystem:
         eps = np.finfo(float).eps
         k_max = 1.0 / (2.0 * float(self.radii.min())) ** 2
         floor = 10.0 * eps * self.box * k_max * math.sqrt(self.n * self.d)
+        # LAMMPS's ftol bounds the 2-norm of the global force vector; the coarse
+        # minimisations stop when it is below COARSE_FTOL times the mean contact force
+        # (tighter than the numpy engine's largest-force rule: looser, the pressure of
+        # a packing still relaxing towards unjamming misleads the search), the polish
+        # at the round-off floor
         ftol = floor if polish else J.COARSE_FTOL * fmean
         before = int(self.lmp.get_thermo("step"))
         self.lmp.command(f"minimize 0.0 {_f(ftol)} 1000000 2000000")
