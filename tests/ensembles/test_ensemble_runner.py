@@ -43,7 +43,11 @@ def test_one_and_two_workers_store_the_same_rows(tmp_path, spec, one_worker):
 
 def test_a_separately_started_scheduler(tmp_path, spec, one_worker):
     with LocalCluster(
-        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        dashboard_address=None,
+        scheduler_kwargs={"dashboard_address": ":0"},
     ) as cluster:
         res = run(spec, tmp_path / "remote", scheduler=cluster.scheduler_address, progress=False)
     assert (res.computed, res.workers) == (TINY_TOTAL, 1)
