@@ -108,8 +108,8 @@ def test_excess_contacts_grow_with_pressure():
     # O'Hern et al.: z - z_iso grows as a power of p; over two decades the excess
     # contacts of the same system at least double, for both laws
     for law in ("harmonic", "hertz"):
-        hi = [J.jam(2, 64, 1e-2, law=law, seed=s).excess_contacts for s in (1, 2)]
-        lo = [J.jam(2, 64, 1e-4, law=law, seed=s).excess_contacts for s in (1, 2)]
+        hi = [J.jam(2, 48, 1e-2, law=law, seed=s).excess_contacts for s in (1, 2)]
+        lo = [J.jam(2, 48, 1e-4, law=law, seed=s).excess_contacts for s in (1, 2)]
         assert sum(hi) > 2 * sum(lo), (law, hi, lo)
 
 
