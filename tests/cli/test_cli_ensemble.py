@@ -81,6 +81,10 @@ def test_status_rows_export_and_summary(tiny, tmp_path, capsys):
     assert sum(g["realisations"] for g in summ["groups"]) == TINY_TOTAL
     assert main(["ensemble", "summary", str(store)]) == 0
     assert "ray spread" in capsys.readouterr().out
+    assert main(["ensemble", "summary", str(store), "--family", "honey", "--json"]) == 0
+    assert {g["family"] for g in json.loads(capsys.readouterr().out)["groups"]} == {"honey"}
+    assert main(["ensemble", "summary", str(store), "--family", "nope"]) == 2
+    assert "--family" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

@@ -182,7 +182,14 @@ def _fit_line(name: str, fit: dict[str, Any]) -> str:
 
 def cmd_summary(args: argparse.Namespace) -> int:
     """``ensemble summary``."""
-    summary = summarise(_store(args.store).rows())
+    rows = _store(args.store).rows()
+    if args.family:
+        known = sorted({r["family"] for r in rows})
+        unknown = [f for f in args.family if f not in known]
+        if unknown:
+            raise InputError("--family", f"no family {unknown[0]!r} in the store ({known})")
+        rows = [r for r in rows if r["family"] in args.family]
+    summary = summarise(rows)
     data = summary.to_dict()
     if args.plot:
         from granstress.plot.ensembles import plot
@@ -265,6 +272,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     m.add_argument("store", metavar="DIR", help="the store folder")
     m.add_argument("--json", action="store_true", help="JSON {groups, scaling}")
     m.add_argument("--plot", default=None, metavar="FILE", help="PNG of the spread against M")
+    m.add_argument(
+        "--family",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="only this family (repeatable)",
+    )
     m.add_argument(
         "--quantity",
         default="ray_spread_deg",

@@ -101,7 +101,9 @@ def plot(
         axis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("grains per cell M")
     ax.set_ylabel(ylabel)
-    if drawn:
+    if drawn > 4:  # many series: the legend beside the axes, not over the points
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    elif drawn:
         ax.legend(fontsize=7)
     else:
         ax.text(0.5, 0.5, "no spread to show", transform=ax.transAxes, ha="center")
