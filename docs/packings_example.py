@@ -1,6 +1,7 @@
 """The worked example of docs/packings.md: a LAMMPS disk packing, imported, and its figure.
 
     .venv/bin/python docs/packings_example.py OUTDIR
+    .venv/bin/python docs/packings_example.py --scaling OUTDIR
 
 runs LAMMPS (the ``lammps`` extra) on a random bidisperse (1 : 1.4) packing of 400
 soft disks in a tilted periodic box, minimises it with FIRE and writes
@@ -10,6 +11,12 @@ into ``OUTDIR/jammed.json`` and draws the contact network into
 ``OUTDIR/packing-network.png`` (line width proportional to the measured force,
 rattlers grey). The figure of the page is ``OUTDIR = docs/figures``; the data files
 are then removed.
+
+``--scaling`` instead imports 20 such packings of 512 disks (packing fractions 0.85
+to 0.93, four seeds each) and fits the excess coordination
+``z - z_iso = 2 excess_contacts / N`` against the pressure of the measured forces,
+``p = sum_c phi_c |l_c| / (d V)``: O'Hern et al. find ``z - z_iso ~ p^(1/2)`` for
+harmonic repulsion.
 """
 
 from __future__ import annotations
@@ -28,8 +35,8 @@ atom_style sphere
 boundary p p p
 region box prism 0 {L} 0 {L} -0.5 0.5 {tilt} 0 0
 create_box 2 box
-create_atoms 1 random {half} 11 NULL
-create_atoms 2 random {half} 12 NULL
+create_atoms 1 random {half} {seed} NULL
+create_atoms 2 random {half} {seed2} NULL
 set type 1 diameter 1.0
 set type 2 diameter 1.4
 pair_style harmonic/cut
@@ -48,7 +55,7 @@ run 0
 """
 
 
-def run_lammps(folder: Path, n: int = 400, phi: float = 0.86) -> dict[str, Path]:
+def run_lammps(folder: Path, n: int = 400, phi: float = 0.86, seed: int = 11) -> dict[str, Path]:
     """Write the LAMMPS dump and contact file of the example; returns their paths."""
     ctypes.CDLL(os.path.join(sys.prefix, "lib", "libmpi.so.12"), mode=ctypes.RTLD_GLOBAL)
     import lammps
@@ -56,7 +63,7 @@ def run_lammps(folder: Path, n: int = 400, phi: float = 0.86) -> dict[str, Path]
     half = n // 2
     L = float(np.sqrt(half * np.pi / 4 * (1 + 1.4**2) / phi))
     paths = {"dump": folder / "jammed.dump", "contacts": folder / "jammed.contacts"}
-    text = LAMMPS_INPUT.format(L=L, tilt=0.2 * L, half=half, **paths)
+    text = LAMMPS_INPUT.format(L=L, tilt=0.2 * L, half=half, seed=seed, seed2=seed + 1, **paths)
     lmp = lammps.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
     try:
         for line in text.splitlines():
@@ -124,11 +131,43 @@ def draw_network(array_file: Path, dump: Path, png: Path) -> None:
     small.save(png, optimize=True)
 
 
+def scaling(folder: Path) -> None:
+    """Excess coordination against pressure over 20 LAMMPS packings, with the fit."""
+    from granstress.model.packings.reader import import_packing
+
+    rows = []
+    for phi in (0.85, 0.86, 0.88, 0.90, 0.93):
+        for seed in (1, 2, 3, 4):
+            paths = run_lammps(folder, n=512, phi=phi, seed=seed)
+            res = import_packing(paths["dump"], contacts=paths["contacts"])
+            a = res.array
+            lengths = np.linalg.norm(a.branch_vectors, axis=1)
+            p = float(np.sum(a.forces * lengths) / (a.dimension * a.volume))
+            dz = 2 * res.info.excess_contacts / res.info.grains
+            rows.append((phi, seed, p, dz, res.info.rattlers))
+            print(
+                f"phi {phi:.2f} seed {seed}: p {p:.4g}, z - z_iso {dz:.4f}, "
+                f"{res.info.rattlers} rattlers"
+            )
+    x = np.log([r[2] for r in rows])
+    y = np.log([r[3] for r in rows])
+    slope = np.polyfit(x, y, 1)[0]
+    rng = np.random.default_rng(0)
+    boot = [np.polyfit(x[k], y[k], 1)[0] for k in rng.integers(0, len(x), (2000, len(x)))]
+    print(f"z - z_iso ~ p^a: a = {slope:.3f} +- {np.std(boot):.3f} (bootstrap over packings)")
+
+
 def main(argv: list[str]) -> int:
     from granstress.cli import main as granstress
 
+    study = bool(argv) and argv[0] == "--scaling"
+    if study:
+        argv = argv[1:]
     folder = Path(argv[0] if argv else ".")
     folder.mkdir(parents=True, exist_ok=True)
+    if study:
+        scaling(folder)
+        return 0
     paths = run_lammps(folder)
     out = folder / "jammed.json"
     args = ["import", str(paths["dump"]), "--contacts", str(paths["contacts"]), "-o", str(out)]
