@@ -96,3 +96,14 @@ def test_an_array_file_is_read_relative_to_the_spec_and_hashed(tmp_path):
             write(tmp_path, text.replace('"hc.json"', '"hc.json"\narray_params = { seed = 1 }'))
         )
     assert exc.value.field == "family[1].array_params"
+
+
+def test_the_specs_of_the_documentation_are_valid():
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[2] / "docs"
+    names = sorted(p.name for p in docs.glob("*.toml"))
+    assert {"ensemble-triangular.toml", "disorder-full.toml"} <= set(names)
+    for name in names:
+        spec = load_spec(docs / name)
+        assert spec.families and all(f.kind == "perturbed-supercell" for f in spec.families)
