@@ -200,17 +200,21 @@ def study(st: Settings, size: str | None = None, workers: int | None = None) -> 
         res = run(spec, tmp, workers=workers or default_workers(), progress=False)
         rows = Store(tmp).rows()
     seconds = time.perf_counter() - t0
-    # recompute a few realisations here: the stored rows are a function of the spec
+    # recompute one realisation of each lattice here (a random one of its smallest cells,
+    # so that the check stays cheap): the stored rows are a function of the spec alone
     by_id = {r["id"]: r for r in rows}
     rng = st.rng(90)
-    ids = sorted(by_id)
-    pick = sorted(rng.choice(len(ids), size=min(3, len(ids)), replace=False))
+    pick = []
+    for family in sorted({r["family"] for r in rows}):
+        mine = [r for r in rows if r["family"] == family]
+        small = min(r["grains"] or 0 for r in mine)
+        ids = sorted(r["id"] for r in mine if (r["grains"] or 0) == small)
+        pick.append(ids[int(rng.integers(len(ids)))])
     worst = 0.0
-    for k in pick:
-        task = R.find(spec, ids[int(k)])
-        again = R.compute(task)
-        again["params"] = by_id[ids[int(k)]]["params"]
-        worst = max(worst, _difference(by_id[ids[int(k)]], again))
+    for rid in pick:
+        again = R.compute(R.find(spec, rid))
+        again["params"] = by_id[rid]["params"]
+        worst = max(worst, _difference(by_id[rid], again))
     return Study(size, rows, summarise(rows), res.workers, seconds, worst, len(pick))
 
 
