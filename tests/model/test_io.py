@@ -497,3 +497,20 @@ def test_without_optional_fields_the_output_is_unchanged(seed: int) -> None:
     out = array_to_dict(random_array(seed, 2))
     assert all(set(g) == {"name", "center"} for g in out["grains"])
     assert all("force" not in c for c in out["contacts"])
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("chunk", [1, 2, 4096])
+def test_streamed_json_is_the_compact_document(seed: int, chunk: int) -> None:
+    arr = random_array(seed, 2 + seed % 2)
+    if seed % 2:
+        doc = array_to_dict(arr)
+        doc["grains"][0]["radius"] = 0.25
+        doc["grains"][-1]["source_id"] = 9
+        for c, con in enumerate(doc["contacts"]):
+            con["force"] = [0.5, -1.0, 0.25][: len(con["normal"])] if con["friction"] else 1.0 + c
+        arr = array_from_dict(doc)
+    out = io.StringIO()
+    gio.write_array(arr, out, chunk=chunk)
+    assert out.getvalue() == dumps_array(arr, indent=None)
+    assert_same(loads_array(out.getvalue()), arr)

@@ -24,7 +24,7 @@ from granstress.core.errors import InputError
 from granstress.core.linalg import RANK_RTOL, subspaces
 from granstress.core.serialize import dumps
 from granstress.model.array import PeriodicArray
-from granstress.model.io import dumps_array
+from granstress.model.io import dumps_array, write_array
 from granstress.model.packings.reader import FORMATS, import_packing
 from granstress.periodic.equilibrium import EquilibriumOperator
 
@@ -235,15 +235,23 @@ def run(args: argparse.Namespace) -> int:
         report["force_outside_self_stresses"] = force_outside_self_stresses(result.array)
     with Outputs() as outputs:
         if out_path is not None:
-            compact = result.array.n_contacts > COMPACT_CONTACTS
-            text = dumps_array(result.array, indent=None if compact else 2) + "\n"
-            outputs.stage(out_path, lambda tmp: tmp.write_text(text), "-o")
+            outputs.stage(out_path, lambda tmp: _write(result.array, tmp), "-o")
         if args.json:
             write_stdout(dumps(report) + "\n")
         else:
             write_stdout(_summary(report, args.output) + "\n")
         outputs.commit()
     return 0
+
+
+def _write(array: PeriodicArray, path) -> None:
+    """The array as JSON: indented, or compact and streamed above ``COMPACT_CONTACTS``."""
+    with open(path, "w", encoding="utf-8") as fh:
+        if array.n_contacts > COMPACT_CONTACTS:
+            write_array(array, fh)
+        else:
+            fh.write(dumps_array(array, indent=2))
+        fh.write("\n")
 
 
 def _summary(report: dict, output: str | None) -> str:

@@ -33,15 +33,16 @@ leading byte-order mark is tolerated. Duplicate keys in a JSON object are reject
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
 import re
 import sys
 import tomllib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TextIO, TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError
@@ -56,6 +57,7 @@ __all__ = [
     "dumps_array",
     "load_array",
     "loads_array",
+    "write_array",
 ]
 
 #: Formats understood by :func:`loads_array`.
@@ -73,6 +75,49 @@ _MAX_SHOWN = 40
 
 
 # ---------------------------------------------------------------------- writing
+def _grain_items(array: PeriodicArray) -> Iterator[dict[str, Any]]:
+    """The grain objects of an array's document, in order."""
+    radii = None if array.radii is None else array.radii.tolist()
+    sids = array.source_ids
+    for i, (n, c) in enumerate(zip(array.names, array.centers.tolist(), strict=True)):
+        grain: dict[str, Any] = {"name": n, "center": c}
+        if radii is not None and not math.isnan(radii[i]):
+            grain["radius"] = radii[i]
+        if sids is not None and sids[i] is not None:
+            grain["source_id"] = sids[i]
+        yield grain
+
+
+def _contact_items(array: PeriodicArray) -> Iterator[dict[str, Any]]:
+    """The contact objects of an array's document, in order."""
+    names = array.names
+    forces = None if array.forces is None else array.forces.tolist()
+    phis = None if array.forces is None else array.normal_forces.tolist()
+    rows = zip(
+        array.between.tolist(),
+        array.offsets.tolist(),
+        array.points.tolist(),
+        array.normals.tolist(),
+        array.friction.tolist(),
+        strict=True,
+    )
+    for c, ((g, h), o, p, n, f) in enumerate(rows):
+        con: dict[str, Any] = {
+            "between": [names[g], names[h]],
+            "offset": o,
+            "point": p,
+            "normal": n,
+            "friction": f,
+        }
+        if forces is not None:
+            if f:
+                if not any(math.isnan(v) for v in forces[c]):
+                    con["force"] = forces[c]
+            elif not math.isnan(phis[c]):
+                con["force"] = phis[c]
+        yield con
+
+
 def array_to_dict(array: PeriodicArray) -> dict:
     """The JSON-ready dict of an array, in the contract's field order.
 
@@ -87,50 +132,49 @@ def array_to_dict(array: PeriodicArray) -> dict:
         Plain lists, ``int``, ``float``, ``bool`` and ``str`` only; reading it back
         with :func:`array_from_dict` gives an equal array.
     """
-    radii = array.radii
-    sids = array.source_ids
-    grains = []
-    for i, (n, c) in enumerate(zip(array.names, array.centers, strict=True)):
-        grain: dict[str, Any] = {"name": n, "center": c.tolist()}
-        if radii is not None and not math.isnan(radii[i]):
-            grain["radius"] = float(radii[i])
-        if sids is not None and sids[i] is not None:
-            grain["source_id"] = sids[i]
-        grains.append(grain)
-    forces = array.forces
-    phis = array.normal_forces
-    contacts = []
-    for c, ((g, h), o, p, n, f) in enumerate(
-        zip(
-            array.between,
-            array.offsets,
-            array.points,
-            array.normals,
-            array.friction,
-            strict=True,
-        )
-    ):
-        con: dict[str, Any] = {
-            "between": [array.names[g], array.names[h]],
-            "offset": [int(v) for v in o],
-            "point": p.tolist(),
-            "normal": n.tolist(),
-            "friction": bool(f),
-        }
-        if forces is not None:
-            if f:
-                if not np.isnan(forces[c]).any():
-                    con["force"] = forces[c].tolist()
-            elif not math.isnan(phis[c]):
-                con["force"] = float(phis[c])
-        contacts.append(con)
     return {
         "description": array.description,
         "dimension": array.dimension,
         "lattice": array.lattice.tolist(),
-        "grains": grains,
-        "contacts": contacts,
+        "grains": list(_grain_items(array)),
+        "contacts": list(_contact_items(array)),
     }
+
+
+def write_array(array: PeriodicArray, stream: TextIO, chunk: int = 4096) -> None:
+    """Write an array as compact JSON, piece by piece (large packings).
+
+    The text is exactly ``dumps_array(array, indent=None)``, without holding the
+    whole document in memory.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        The array.
+    stream : text file
+        Where to write.
+    chunk : int
+        Grains or contacts encoded per piece.
+    """
+    head = {
+        "description": array.description,
+        "dimension": array.dimension,
+        "lattice": array.lattice.tolist(),
+    }
+    stream.write(json.dumps(head)[:-1])
+    for key, items in (("grains", _grain_items(array)), ("contacts", _contact_items(array))):
+        stream.write(f", {json.dumps(key)}: [")
+        first = True
+        while True:
+            piece = list(itertools.islice(items, chunk))
+            if not piece:
+                break
+            if not first:
+                stream.write(", ")
+            stream.write(json.dumps(piece)[1:-1])
+            first = False
+        stream.write("]")
+    stream.write("}")
 
 
 def dumps_array(array: PeriodicArray, indent: int | None = 2) -> str:
