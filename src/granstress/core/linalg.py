@@ -466,7 +466,7 @@ def _square_null(F, lu, cap: float, floor: float, kmin: int, k0: int, max_k: int
     finds the null vectors at once (their amplification is 1 / round-off); the block
     grows until one of its Ritz values lies above ``cap``. The rest of the block, kept
     orthogonal to the null candidates on both sides, then iterates to the smallest
-    non-zero singular values (the gap). The cut is :func:`_gap_cut` over all Ritz
+    non-zero singular values (the gap). The cut is ``_gap_cut`` over all Ritz
     values.
 
     Returns
@@ -527,7 +527,7 @@ def _square_null(F, lu, cap: float, floor: float, kmin: int, k0: int, max_k: int
 
 
 #: Borders of at most this many columns are dense Gaussian (generic with probability
-#: one); wider ones are local (see :func:`_local_border`).
+#: one); wider ones are local (see ``_local_border``).
 DENSE_BORDER_LIMIT = 512
 
 
@@ -595,7 +595,7 @@ def sparse_subspaces(
     Rank rule (independent of the size of A): with ``s_max`` the largest singular value
     (power iteration) and ``cap = rtol * max(s_max, 1)``, the null vectors are those
     below the widest gap among the Ritz singular values under ``cap``
-    (:func:`_gap_cut`); ``translations`` of them at least on the left (the rigid
+    (``_gap_cut``); ``translations`` of them at least on the left (the rigid
     translations of a periodic array). The decision reports the gap it relied on, the
     largest relative residual of the null vectors accepted, and is clear when the gap
     ratio is at least :data:`SPARSE_GAP_MIN` and that residual at most
