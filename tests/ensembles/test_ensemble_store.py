@@ -148,3 +148,26 @@ def test_jammed_realisations_are_deterministic_packings():
     # frictionless spheres jammed at p > 0 have z > 2d: hyperstatic, every stress supported
     assert row["error"] is None and row["class"] == "hyperstatic"
     assert row["stress_dimension"] == 3 and row["rays"] == []
+
+
+def test_a_file_array_travels_with_the_store(tmp_path):
+    from ensemblespecs import write
+
+    from granstress.ensembles.spec import load_spec
+    from granstress.model.io import dumps_array
+
+    (tmp_path / "hc.json").write_text(dumps_array(G.honeycomb(c=(0.1, 0.05), seed=4)))
+    text = TINY.replace('array = "honeycomb"', 'array = "hc.json"').replace(
+        "array_params = { c = [0.06, -0.04], seed = 3 }\n", ""
+    )
+    spec = load_spec(write(tmp_path, text))
+    st = Store(tmp_path / "s")
+    st.open(spec, TINY_TOTAL)
+    (tmp_path / "hc.json").unlink()  # the store and the tasks carry the array itself
+    task = R.find(st.spec(), "honey:2x2:a0.05:0")
+    assert task.base is not None
+    arr = R.build(task)
+    want = G.disordered_supercell(G.honeycomb(c=(0.1, 0.05), seed=4), (2, 2), 0.05,
+                                  task.realisation.seed)  # fmt: skip
+    np.testing.assert_allclose(arr.centers, want.centers, atol=1e-14)
+    assert st.spec().digest() == spec.digest()
