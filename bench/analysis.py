@@ -192,6 +192,9 @@ def run_case(case: dict) -> dict:
         "clear": dec.clear,
         "law": np.einsum("aij,akl->ijkl", N, N).ravel().tolist(),
     }
+    if case.get("decision"):
+        # the previous rule: rank = #{s > 1e-8 * max(s_max, 1)}
+        out["old_tolerance"] = 1e-8 * max(dec.s_max or 0.0, 1.0)
     return out
 
 
@@ -273,6 +276,48 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def robustness(sizes: tuple[int, ...], seeds: int, timeout: float) -> list[dict]:
+    """The rank decision over realisations and sizes of the disordered triangular cell
+    (unknowns = equations, so generically exactly 2 self-stresses, class GL): class,
+    the values either side of the gap, and whether the smallest kept value lies below
+    the previous fixed tolerance ``1e-8 * max(s_max, 1)`` (which would have dropped it
+    and called the cell DL)."""
+    rows = []
+    for n in sizes:
+        for seed in range(seeds):
+            cell = {"array": "triangular", "diag": [n, n + 1], "amplitude": 0.1, "seed": seed}
+            r = child({**cell, "solver": "lu", "decision": True}, timeout)
+            r["cell"] = f"triangular {n}x{n + 1} amp 0.1 seed {seed}"
+            r.pop("law", None)
+            rows.append(r)
+            msg = r.get("error") or (
+                f"{r['class']}, kept {r['smallest_kept']:.2e}, dropped "
+                f"{r['largest_dropped']:.2e}, old tolerance {r['old_tolerance']:.2e}, "
+                f"{r['cpu_s']:.1f} s CPU"
+            )
+            print(f"  {r['cell']:40s} {msg}", file=sys.stderr, flush=True)
+    return rows
+
+
+def robustness_table(rows: list[dict]) -> str:
+    out = [
+        "| cell | grains | class | self-stresses | smallest kept | largest dropped | gap "
+        "| residual | old fixed tolerance | old rule's class |",
+        "|" + "---|" * 10,
+    ]
+    for r in rows:
+        if "error" in r:
+            out.append(f"| {r['cell']} | | ({r['error']}) |" + " |" * 7)
+            continue
+        old = "DL" if r["smallest_kept"] <= r["old_tolerance"] else r["class"]
+        out.append(
+            f"| {r['cell']} | {r['grains']:,} | {r['class']} | {r['self_stresses']} | "
+            f"{r['smallest_kept']:.2e} | {r['largest_dropped']:.1e} | "
+            f"{r['gap_ratio']:.1e} | {r['residual']:.1e} | {r['old_tolerance']:.2e} | {old} |"
+        )
+    return "\n".join(out)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -281,10 +326,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--write", action="store_true", help="write bench/results-analysis.json")
     ap.add_argument("--out", help="write the results to this file")
     ap.add_argument("--timeout", type=float, default=400.0, help="seconds per case")
+    ap.add_argument(
+        "--robustness",
+        action="store_true",
+        help="the rank decision over 5 realisations of disordered triangular cells up to "
+        "1e5 grains (writes bench/results-analysis-robustness.json with --write)",
+    )
     ap.add_argument("--case", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.case:
         print(json.dumps(run_case(json.loads(args.case))))
+        return 0
+    if args.robustness:
+        sizes = (20, 40) if args.quick else (40, 80, 160, 316)
+        rows = robustness(sizes, 5, args.timeout)
+        print(robustness_table(rows))
+        if args.write or args.out:
+            out = Path(args.out) if args.out else HERE / "results-analysis-robustness.json"
+            out.write_text(json.dumps(rows, indent=1))
+            print(f"results written to {out}")
         return 0
     print(
         f"# periodic analysis of large cells ({'quick' if args.quick else 'full'}), "
