@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import shutil
+
 import pytest
 from distributed import LocalCluster
 from ensemblespecs import TINY, TINY_TOTAL, contents
 
-from granstress.ensembles import realisation as R
 from granstress.ensembles.runner import run
 from granstress.ensembles.spec import parse_spec
 from granstress.ensembles.store import Store
@@ -26,11 +27,13 @@ def one_worker(tmp_path_factory, spec):
 
 
 def test_one_and_two_workers_store_the_same_rows(tmp_path, spec, one_worker):
-    # two workers, and half of the realisations already stored (a resumed run)
+    # two workers on a store that already holds half of the realisations (those of the
+    # 1-worker run: a resumed run); the other half is computed by the two workers
     st = Store(tmp_path / "two")
     st.open(spec, TINY_TOTAL)
-    for task in R.tasks(spec)[::2]:
-        st.write(R.compute(task))
+    files = sorted((one_worker / "rows").glob("[!.]*.parquet"))
+    for f in files[::2]:
+        shutil.copy(f, st.rows_dir / f.name)
     res = run(spec, st, workers=2, progress=False)
     assert (res.skipped, res.computed, res.workers) == (TINY_TOTAL // 2, TINY_TOTAL // 2, 2)
     a, b = contents(one_worker), contents(st)
