@@ -205,7 +205,8 @@ def test_plot_and_summary(capsys, tri_file, tmp_path):
     assert png.exists() and png.stat().st_size > 5000
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "residual" in out and "measured" in out and "predicted" in out
-    assert err == ""  # no progress display when stderr is not a terminal
+    # no progress display when stderr is not a terminal (only the tension warning)
+    assert [ln for ln in err.splitlines() if "carry tension" not in ln] == []
 
 
 def test_growing_modes_are_warned_about(capsys, tmp_path, tri_file):
@@ -222,7 +223,7 @@ def test_growing_modes_are_warned_about(capsys, tmp_path, tri_file):
     assert d["warnings"] and "grow with depth" in d["warnings"][0]
     assert "granstress: warning:" in err
     d = run_json(capsys, tri_file, "--width", "60", "--depth", "40")
-    assert d["warnings"] == []
+    assert [w for w in d["warnings"] if "carry tension" not in w] == []
 
 
 def test_layer_auto(capsys, tmp_path):
@@ -233,7 +234,7 @@ def test_layer_auto(capsys, tmp_path):
     d = run_json(capsys, str(path), "--width", "120", "--depth", "60", "--layer", "auto")
     assert d["layer_choice"]["stable"] is True
     assert d["layer"] == d["layer_choice"]["layer"] != [1, 0]
-    assert d["warnings"] == []
+    assert [w for w in d["warnings"] if "carry tension" not in w] == []
     assert len(d["rays"]) == 2 and d["residual"] < 1e-10
 
 

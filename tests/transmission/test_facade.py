@@ -62,7 +62,9 @@ def test_respond_law_and_warnings_for_a_python_user():
     assert r.law.class_ and r.law.hyperbolic is False and r.law.complex_characteristics > 0
     assert any("elliptic" in w for w in r.warnings)
     ok = respond(triangular(), 60, 20)
-    assert ok.warnings == [] and not ok.law.fragile and len(ok.rays) == 2
+    # its rotated normals need one tensile contact per layer (0.54 of the load)
+    assert ok.warnings == [ok.response.tension.warning()] and ok.response.tension.in_tension
+    assert not ok.law.fragile and len(ok.rays) == 2
     assert ok.layer_choice is None
     auto = respond(generate("triangular", seed=3), 60, 20, layer="auto")
     assert auto.layer_choice is not None and auto.layer_choice.stable

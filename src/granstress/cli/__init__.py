@@ -203,6 +203,74 @@ def _install_signals() -> dict:
     return old
 
 
+#: Seconds a signal gives the command to unwind (and clean up) by itself before the
+#: watchdog removes its temporaries and exits: the interpreter runs signal handlers
+#: only between bytecodes, not inside a long LAPACK call.
+SIGNAL_GRACE = 2.0
+
+
+def _start_watchdog():
+    """Wake a thread on SIGINT/SIGTERM/SIGHUP (``signal.set_wakeup_fd``); if the command
+    has not finished :data:`SIGNAL_GRACE` seconds later, the thread removes the
+    registered temporaries, prints the one-line message and exits with the signal's
+    code. Returns the function that stops it."""
+    import threading
+
+    from granstress.core.resources import remove_temporaries
+
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+    r, w = os.pipe()
+    os.set_blocking(w, False)
+    try:
+        old_fd = signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+    except (ValueError, OSError):  # pragma: no cover
+        os.close(r)
+        os.close(w)
+        return lambda: None
+    done = threading.Event()
+    codes = {int(signal.SIGINT): 130, **{int(k): v for k, v in SIGNAL_EXIT.items()}}
+
+    def watch() -> None:
+        while True:
+            try:
+                data = os.read(r, 64)
+            except OSError:
+                return
+            if not data or done.is_set():
+                return
+            for sig in data:
+                if sig not in codes:
+                    continue
+                if done.wait(SIGNAL_GRACE):
+                    return
+                remove_temporaries()
+                word = "interrupted" if sig == signal.SIGINT else "terminated"
+                try:
+                    os.write(2, f"granstress: {word}\n".encode())
+                finally:
+                    os._exit(codes[sig])
+
+    thread = threading.Thread(target=watch, name="granstress-signals", daemon=True)
+    thread.start()
+
+    def stop() -> None:
+        done.set()
+        try:
+            signal.set_wakeup_fd(old_fd)
+        except (ValueError, OSError):  # pragma: no cover
+            pass
+        os.close(w)
+        thread.join(timeout=1.0)
+        os.close(r)
+
+    return stop
+
+
+def _no_watchdog() -> None:
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``granstress`` console script.
 
@@ -216,8 +284,12 @@ def main(argv: list[str] | None = None) -> int:
     int
         The exit code (see the module docstring).
     """
-    old = _install_signals()
+    old: dict = {}
+    stop = _no_watchdog
     try:
+        old = _install_signals()
+        if old:
+            stop = _start_watchdog()
         return _main(argv)
     except KeyboardInterrupt:
         _say("interrupted")
@@ -226,6 +298,7 @@ def main(argv: list[str] | None = None) -> int:
         _say("terminated")
         return SIGNAL_EXIT.get(exc.signum, 128 + exc.signum)
     finally:
+        stop()
         for sig, handler in old.items():
             if handler is not None:
                 signal.signal(sig, handler)

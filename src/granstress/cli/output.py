@@ -25,6 +25,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from granstress.core.errors import GranstressError, InputError
+from granstress.core.resources import TEMPORARY_LOCK, register_temporary, release_temporary
 
 __all__ = [
     "FIGURE_SUFFIXES",
@@ -178,9 +179,11 @@ class Outputs:
         )
         os.close(fd)
         tmp = Path(name)
+        register_temporary(tmp)
         self._staged.append((tmp, path))
         try:
             write(tmp)
+            os.chmod(tmp, 0o666 & ~_umask())  # as open() would create it, not mkstemp's 0600
             with open(tmp, "rb") as fh:
                 os.fsync(fh.fileno())
         except OSError as exc:
@@ -192,20 +195,30 @@ class Outputs:
         """Move every staged file into place (renames within each folder)."""
         while self._staged:
             tmp, final = self._staged[0]
-            try:
-                os.replace(tmp, final)
-            except OSError as exc:
-                raise OutputError(
-                    f"cannot write {safe_text(str(final))!r}: {exc.strerror or exc}"
-                ) from None
-            self._staged.pop(0)
+            with TEMPORARY_LOCK:
+                try:
+                    os.replace(tmp, final)
+                except OSError as exc:
+                    raise OutputError(
+                        f"cannot write {safe_text(str(final))!r}: {exc.strerror or exc}"
+                    ) from None
+                release_temporary(tmp)
+                self._staged.pop(0)
 
     def discard(self) -> None:
         """Remove the staged temporary files (nothing is moved into place)."""
-        while self._staged:
-            tmp, _final = self._staged.pop()
-            with contextlib.suppress(OSError):
-                tmp.unlink()
+        with TEMPORARY_LOCK:
+            while self._staged:
+                tmp, _final = self._staged.pop()
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
+                release_temporary(tmp)
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 _STDOUT_CLOSED = False

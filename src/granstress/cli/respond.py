@@ -7,31 +7,49 @@ supports, a unit point force on the first grain of the middle cell of the top la
 perpendicular to the layers and into the slab. Options choose the load (``--load``,
 ``--force``, ``--at``, ``--grain``), the boundaries (``--sides``, ``--floor``), the
 solver (``--method``, ``--least-squares``), a streaming solve that keeps only the
-transmitted profiles at a few depths (``--stream``) and a figure (``--plot``).
+transmitted profiles at a few depths (``--stream``), a figure (``--plot``) and a VTK
+file of the force network (``--vtk``).
 
 Output: a readable summary, or with ``--json`` one JSON object (at least ``grains``,
-``unknowns``, ``residual``, ``rays``, ``predicted_rays``, ``timings``). Everything is
-computed before anything is written; errors become one line on standard error and
-exit code 2 (see :func:`granstress.cli.main`). A progress display appears on standard
-error only when it is a terminal.
+``unknowns``, ``residual``, ``rays``, ``predicted_rays``, ``timings``, and
+``tension``: the contacts in tension). Everything is computed before anything is
+written; the memory and time of the solve are estimated first and a slab that cannot
+fit is refused; files are written exactly at the paths given, only after standard
+output was written (:mod:`granstress.cli.output`). Errors become one line on standard
+error and exit code 2 (see :func:`granstress.cli.main`). Progress appears on standard
+error: a rich bar on a terminal, plain lines otherwise when the solve is expected to
+take more than a few seconds (not with ``--no-progress``).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
+from granstress.cli.output import (
+    FIGURE_SUFFIXES,
+    Outputs,
+    check_output_path,
+    safe_text,
+    write_stdout,
+)
 from granstress.core.errors import GranstressError, InputError, SingularSystemError
+from granstress.core.resources import Estimate, check_fits, format_seconds
 from granstress.core.serialize import dumps
 from granstress.model.array import PeriodicArray
 from granstress.model.io import load_array
 from granstress.plot.network import plot_network
 from granstress.transmission import Response, SlabResponse, StreamResponse, respond
-from granstress.transmission.facade import LOADS
+from granstress.transmission.facade import LOADS, estimate_respond
 from granstress.transmission.solvers import METHODS
+
+#: Suffixes of ``--vtk`` (XML unstructured grid or legacy VTK).
+VTK_SUFFIXES = (".vtu", ".vtk")
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -59,10 +77,29 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     _add_slab_options(p)
     _add_load_options(p)
     _add_solver_options(p)
-    p.add_argument("--plot", metavar="PNG", help="write the force-network figure")
+    p.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="write the force-network figure exactly at this path (.png, .pdf or .svg)",
+    )
+    p.add_argument(
+        "--vtk",
+        metavar="FILE",
+        help="write the slab's force network for ParaView/OVITO (.vtu or .vtk): both ends "
+        "of every contact, with its force, normal force and tension flag",
+    )
+    p.add_argument(
+        "--no-progress", action="store_true", help="no progress output on standard error"
+    )
     p.add_argument("--json", action="store_true", help="print the machine-readable report")
+    # negative numbers in exponent notation (--force 0 -1e3) are values, not options
+    p._negative_number_matcher = NEGATIVE_NUMBER  # type: ignore[attr-defined]
     p.set_defaults(func=run)
     return p
+
+
+#: What argparse reads as a negative number rather than an option.
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
 def _add_slab_options(p: argparse.ArgumentParser) -> None:
@@ -195,11 +232,25 @@ def _layer(values: list[int] | None, d: int) -> tuple | None:
 
 
 class _Progress:
-    """A rich progress bar on standard error, shown only when it is a terminal."""
+    """Progress on standard error: a rich bar on a terminal; otherwise, for a solve
+    expected to be slow, plain lines (the estimate, each stage, and every
+    :data:`HEARTBEAT` seconds the stage, its fraction and the elapsed time)."""
 
-    def __init__(self) -> None:
+    def __init__(self, estimate: Estimate | None = None, enabled: bool = True) -> None:
+        import threading
+
         self.bar = None
         self.task = None
+        self.plain = False
+        self.estimate = estimate
+        self.stage = "starting"
+        self.fraction = 0.0
+        self._t0 = time.perf_counter()
+        self._last = -1.0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        if not enabled:
+            return
         if sys.stderr.isatty():
             from rich.console import Console
             from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -212,25 +263,52 @@ class _Progress:
                 console=Console(stderr=True),
                 transient=True,
             )
+        elif estimate is not None and estimate.slow:
+            self.plain = True
 
     def __enter__(self) -> _Progress:
+        import threading
+
         if self.bar is not None:
             self.bar.start()
+        if self.plain:
+            est = self.estimate
+            self._say(f"{est.what}: {est.describe()} estimated")
+            self._thread = threading.Thread(target=self._beat, daemon=True)
+            self._thread.start()
         return self
 
     def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
         if self.bar is not None:
             self.bar.stop()
 
+    def _say(self, text: str) -> None:
+        try:
+            print(f"granstress respond: {text}", file=sys.stderr, flush=True)
+        except (OSError, ValueError):
+            pass
+
+    def _line(self) -> None:
+        elapsed = format_seconds(time.perf_counter() - self._t0)
+        done = f"{self.fraction:.0%}, " if self.fraction > 0 else ""
+        self._say(f"{self.stage} ({done}{elapsed} elapsed)")
+
+    def _beat(self) -> None:
+        while not self._stop.wait(HEARTBEAT):
+            self._line()
+
     def status(self, text: str) -> None:
         """Show the current stage."""
-        if self.bar is None:
-            return
-        if self.task is None:
-            self.task = self.bar.add_task(text, total=1.0)
-        self.bar.update(self.task, description=text)
+        self(text, 0.0)
 
     def __call__(self, stage: str, fraction: float) -> None:
+        new_stage = stage != self.stage
+        self.stage, self.fraction = stage, float(fraction)
+        if self.plain and new_stage:
+            self._line()
         if self.bar is None:
             return
         if self.task is None:
@@ -238,11 +316,17 @@ class _Progress:
         self.bar.update(self.task, description=stage, completed=fraction)
 
 
+#: Seconds between two plain progress lines.
+HEARTBEAT = 10.0
+
+
 # ---------------------------------------------------------------------- run
 def _check_options(args: argparse.Namespace) -> None:
     """Combinations of options that make no sense, refused before reading the file."""
-    if args.plot and args.stream:
+    if args.plot is not None and args.stream:
         raise InputError("plot", "the figure needs the whole solution: drop --stream")
+    if args.vtk is not None and args.stream:
+        raise InputError("vtk", "the force network needs the whole solution: drop --stream")
     if args.depths and not args.stream:
         raise InputError("depths", "only with --stream")
     if args.load != "point" and (args.at or args.at_layer != "0" or args.grain != "0"):
@@ -314,6 +398,30 @@ def _respond(
         ) from None
 
 
+def _estimate(args: argparse.Namespace, o: dict[str, Any], array: PeriodicArray) -> Estimate:
+    """Memory and time of the whole command: the solve, and the figure or VTK file."""
+    width = o["width"]
+    est = estimate_respond(
+        array,
+        width if len(width) > 1 else width[0],
+        o["depth"],
+        sides=args.sides,
+        method=args.method,
+        stream_depths=args.stream,
+        n_depths=16 if o["depths"] is None else len(o["depths"]),
+    )
+    cells = math.prod(float(w) for w in width) * float(o["depth"])
+    contacts = cells * array.n_contacts
+    extra_b = extra_s = 0.0
+    if args.plot is not None:  # matplotlib: a few objects per drawn contact
+        extra_b += 2000.0 * contacts
+        extra_s += 3e-5 * contacts
+    if args.vtk is not None:  # two points and one segment per contact, a few arrays
+        extra_b += 400.0 * contacts
+        extra_s += 2e-6 * contacts
+    return Estimate(est.what, est.bytes + extra_b, est.seconds + extra_s)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``granstress respond``.
 
@@ -328,35 +436,129 @@ def run(args: argparse.Namespace) -> int:
         0 on success (errors are raised as GranstressError).
     """
     t_start = time.perf_counter()
+    plot_path = None if args.plot is None else check_output_path(args.plot, "plot", FIGURE_SUFFIXES)
+    vtk_path = None if args.vtk is None else check_output_path(args.vtk, "vtk", VTK_SUFFIXES)
+    if plot_path is not None and plot_path == vtk_path:
+        raise InputError("vtk", "--plot and --vtk name the same file")
     opts = _parse(args)
     _check_options(args)
     t0 = time.perf_counter()
     array = load_array(args.file)
     t_read = time.perf_counter() - t0
-    with _Progress() as prog:
-        resp = _respond(args, opts, array, prog)
-        resp.timings = {"read": t_read, **resp.timings}
-        if args.plot:
-            prog.status("drawing")
-            t0 = time.perf_counter()
-            _plot(resp.response, args.plot)
-            resp.timings["plot"] = time.perf_counter() - t0
-    resp.timings["total"] = time.perf_counter() - t_start
-    sys.stdout.write(dumps(resp) if args.json else summary(resp.to_dict()))
-    sys.stdout.flush()
+    est = _estimate(args, opts, array)
+    hint = "use a smaller --width or --depth" + (
+        "" if args.stream or args.sides != "periodic" else " (or --stream)"
+    )
+    check_fits(est, "width", hint)
+    outputs = Outputs()
+    try:
+        with _Progress(est, enabled=not args.no_progress) as prog:
+            resp = _respond(args, opts, array, prog)
+            resp.timings = {"read": t_read, **resp.timings}
+            if plot_path is not None:
+                prog.status("drawing")
+                t0 = time.perf_counter()
+                _plot(resp.response, plot_path, outputs)
+                resp.timings["plot"] = time.perf_counter() - t0
+            if vtk_path is not None:
+                prog.status("writing the VTK file")
+                t0 = time.perf_counter()
+                _vtk(resp, vtk_path, outputs)
+                resp.timings["vtk"] = time.perf_counter() - t0
+            resp.timings["total"] = time.perf_counter() - t_start
+            text = dumps(resp) if args.json else summary(resp.to_dict())
+        # files are moved into place only once standard output was written
+        write_stdout(text)
+        outputs.commit()
+    finally:
+        outputs.discard()
     for line in resp.warnings:
-        print(f"granstress: warning: {line}", file=sys.stderr)
+        print(f"granstress: warning: {safe_text(line)}", file=sys.stderr)
     return 0
 
 
-def _plot(resp: SlabResponse | StreamResponse, path: str) -> None:
+def _plot(resp: SlabResponse | StreamResponse, path: Path, outputs: Outputs) -> None:
     if resp.slab.dimension != 2:
         raise InputError("plot", "the force-network figure is drawn for 2D slabs")
+    import matplotlib.pyplot as plt
+
     ax = plot_network(resp)
+    fig = ax.figure
     try:
-        ax.figure.savefig(path, dpi=120)
-    except OSError as exc:
-        raise InputError("plot", f"cannot write {path!r}: {exc.strerror or exc}") from None
+        outputs.stage(path, lambda tmp: fig.savefig(tmp, dpi=120, format=path.suffix[1:]), "plot")
+    finally:
+        plt.close(fig)
+
+
+def network_arrays(resp: Response) -> dict[str, Any]:
+    """The force network of a solved slab as VTK-ready arrays (array units).
+
+    Returns
+    -------
+    dict
+        ``points`` (2 S, d): both ends of every contact (grain centres, support and
+        wall grains outside the slab included); ``radii`` (2 S,) or None; ``segments``
+        (S, 2); ``force`` (S, d), the force of the first grain on the second;
+        ``normal_force`` (S,), compressive positive; ``tension`` (S,) 1 where the
+        contact pulls; ``layer`` (S,).
+    """
+    import numpy as np
+
+    r = resp.response
+    s = r.slab
+    geo = s.instance_geometry
+    lay = s.layout
+    H, n = s.depth, lay.n_instances
+    shift = np.arange(H)[:, None, None] * s.stack_vector[None, None, :]
+    g = (geo["g_center"][None] - shift).reshape(-1, s.dimension)
+    h = (geo["h_center"][None] - shift).reshape(-1, s.dimension)
+    pts = np.empty((2 * H * n, s.dimension))
+    pts[0::2], pts[1::2] = g, h
+    pts *= resp.length_unit
+    radii = None
+    radii_cell = s.array.radii
+    if radii_cell is not None:
+        rad = np.empty(2 * H * n)
+        rad[0::2] = np.tile(radii_cell[geo["g"]], H)
+        rad[1::2] = np.tile(radii_cell[geo["h"]], H)
+        radii = rad * resp.length_unit
+    seg = np.arange(2 * H * n, dtype=np.int64).reshape(-1, 2)
+    force = r.contact_forces.reshape(-1, s.dimension)
+    starts = lay.first_col[:-1]
+    fn = np.concatenate([np.add.reduceat(r.x[t] * r._normal_weights(t), starts) for t in range(H)])
+    tol = r.tension.tolerance * r.tension.load
+    return {
+        "points": pts,
+        "radii": radii,
+        "segments": seg,
+        "force": force,
+        "normal_force": fn,
+        "tension": (fn < -tol).astype(np.int8),
+        "layer": np.repeat(np.arange(H, dtype=np.int32), n),
+    }
+
+
+def _vtk(resp: Response, path: Path, outputs: Outputs) -> None:
+    from granstress.model.packings.export import write_vtk_network
+
+    net = network_arrays(resp)
+
+    def write(tmp: Path) -> None:
+        write_vtk_network(
+            tmp,
+            net["points"],
+            net["radii"],
+            net["segments"],
+            net["force"],
+            value_name="force",
+            segment_data={
+                "normal_force": net["normal_force"],
+                "tension": net["tension"],
+                "layer": net["layer"],
+            },
+        )
+
+    outputs.stage(path, write, "vtk")
 
 
 def _vec(v: Any) -> str:
@@ -382,6 +584,14 @@ def summary(r: dict) -> str:
         f" ({'square' if r['square'] else 'not square'}), solver {r['method']}"
     )
     con.print(f"residual max|E x + F| = {r['residual']:.3g}")
+    ten = r.get("tension")
+    if ten:
+        where = "" if ten.get("layers") == "all" else " (kept layers)"
+        con.print(
+            f"contacts in tension{where}: {ten['in_tension']} of {ten['contacts']} "
+            f"({ten['share']:.1%}), largest tensile force {ten['max_tensile_relative']:.3g} "
+            "x the load"
+        )
     cond = r.get("conditioning", {})
     for key in ("singular", "ill_conditioned", "note", "floor"):
         if cond.get(key):

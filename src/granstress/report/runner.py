@@ -35,6 +35,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from granstress.core.errors import GranstressError, InputError
+from granstress.core.resources import TEMPORARY_LOCK, register_temporary, release_temporary
 from granstress.report import sections as registry
 from granstress.report.core import (
     GENERATOR_TAG,
@@ -360,6 +361,7 @@ def build_report(
         with _signals_blocked():
             created = _make_parents(out.parent)
             tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+            register_temporary(tmp, folder=True)
         tmp.chmod(0o777 & ~_umask())
         bar = _Progress(len(specs) + 1, enabled=progress)
         sections: list[Section] = []
@@ -387,15 +389,17 @@ def build_report(
             raise ReportWriteError(
                 f"--out: cannot write the report beside {_shown(out)}: {exc.strerror or exc}"
             ) from None
-        with _signals_blocked():
+        with _signals_blocked(), TEMPORARY_LOCK:
             _move_into_place(tmp, out)
+            release_temporary(tmp)
             tmp = None
             created = []
         bar.finish("writing the report", _shown(out), time.perf_counter() - t1)
     except BaseException:
-        with _signals_blocked():
+        with _signals_blocked(), TEMPORARY_LOCK:
             if tmp is not None:
                 shutil.rmtree(tmp, ignore_errors=True)
+                release_temporary(tmp)
             for folder in reversed(created):
                 with contextlib.suppress(OSError):
                     folder.rmdir()

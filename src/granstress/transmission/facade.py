@@ -7,17 +7,31 @@ law (:func:`constitutive_law`) and collect plain warnings about it and about mod
 grow with depth (:func:`~granstress.transmission.stability.mode_warnings`). The
 :class:`Response` it returns carries all of it; ``Response.to_dict()`` is the JSON of
 ``respond --json``.
+
+Before any numerics :func:`respond` estimates the memory and time of the solve
+(:func:`estimate_respond`) and refuses what cannot fit; it divides the array's lengths
+by the array's own scale and the load by its own size (both powers of two, so exactly;
+:mod:`granstress.model.scale`), solves, and turns the results back: lengths in the
+JSON are in the array's units, forces in the load's. A solution whose forces still
+overflow float64 is refused, never reported as a success. Every response reports its
+contacts in tension (:class:`~granstress.transmission.results.TensionSummary`) and
+warns when a cohesionless packing would open.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from granstress.core.errors import InputError
+from granstress.core.resources import Estimate, check_fits
 from granstress.model.array import PeriodicArray
+from granstress.model.scale import UNIT_RANGE, normalise
 from granstress.periodic.analysis import analyze
 from granstress.transmission.loads import Load
 from granstress.transmission.rays import Ray
@@ -27,7 +41,7 @@ from granstress.transmission.solvers import solve, stream
 from granstress.transmission.solvers.common import Progress
 from granstress.transmission.stability import LayerChoice, mode_warnings, stable_layer
 
-__all__ = ["LOADS", "Law", "Response", "constitutive_law", "respond"]
+__all__ = ["LOADS", "Law", "Response", "constitutive_law", "estimate_respond", "respond"]
 
 #: Load kinds of :func:`respond`.
 LOADS = ("point", "distributed", "gravity")
@@ -116,12 +130,18 @@ class Response:
         The solved slab.
     law : Law
     warnings : list of str
-        Plain warnings: the law first, then modes growing with depth.
+        Plain warnings: the law first, then modes growing with depth, then contacts in
+        tension (a cohesionless packing would open).
     layer_choice : LayerChoice or None
         The automatic layer choice, when ``layer="auto"``.
     timings : dict of str to float
         Seconds per stage (``choose_layer``, ``build``, ``solve``, ``measure``,
         ``dispersion``, ``total``), after the solver's own stages.
+    length_unit : float
+        The slab's length unit in the array's units (a power of two, 1 for arrays of
+        order one): ``response.slab`` is cut from the normalised array
+        (:func:`~granstress.model.scale.normalise`); :meth:`to_dict` gives lengths in
+        the array's units.
     """
 
     response: SlabResponse | StreamResponse
@@ -129,6 +149,7 @@ class Response:
     warnings: list[str]
     layer_choice: LayerChoice | None = None
     timings: dict[str, float] = field(default_factory=dict)
+    length_unit: float = 1.0
 
     @property
     def slab(self) -> Slab:
@@ -148,12 +169,123 @@ class Response:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form: the output of ``respond --json``."""
         out = self.response.to_dict()
+        if self.length_unit != 1.0:
+            _lengths_back(out, self.length_unit)
         out["timings"] = {**out["timings"], **self.timings}
         out["law"] = self.law.to_dict()
         out["warnings"] = list(self.warnings)
         if self.layer_choice is not None:
             out["layer_choice"] = self.layer_choice.to_dict()
         return out
+
+
+#: Keys of ``respond --json`` with the dimension of a length (top level / per ray).
+_LENGTH_KEYS = ("stack", "layer_vectors", "layer_spacing")
+_RAY_LENGTH_KEYS = ("fit_rms", "offset")
+
+
+def _lengths_back(out: dict[str, Any], unit: float) -> None:
+    """Multiply the length-valued entries of a response dict by ``unit`` (in place)."""
+    for key in _LENGTH_KEYS:
+        if key in out and out[key] is not None:
+            out[key] = (np.asarray(out[key], dtype=float) * unit).tolist()
+    for ray in out.get("ray_details", {}).get("rays", []):
+        for key in _RAY_LENGTH_KEYS:
+            if ray.get(key) is not None:
+                ray[key] = float(ray[key]) * unit
+
+
+def estimate_respond(
+    array: PeriodicArray,
+    width: int | Sequence[int],
+    depth: int,
+    *,
+    sides: str = "periodic",
+    method: str = "auto",
+    stream_depths: bool = False,
+    n_depths: int = 16,
+) -> Estimate:
+    """Memory and time of :func:`respond`, from the sizes alone (nothing is allocated).
+
+    The coefficients were measured on the regular triangular array (``bench/``-style
+    runs of 1e6 to 3e7 unknowns) and rounded up: the FFT solver keeps the unknowns
+    and a few blocks per wavenumber, the sparse LU (walls, free sides, ``splu``) a
+    factor per layer that grows with the width, a streaming solve a few layers only.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+    width : int or sequence of int
+        Cells along the layer vector(s).
+    depth : int
+        Layers.
+    sides, method : str
+        As for :func:`respond`.
+    stream_depths : bool
+        A streaming solve.
+    n_depths : int
+        Cuts a streaming solve keeps.
+
+    Returns
+    -------
+    Estimate
+    """
+    widths = [int(w) for w in np.atleast_1d(np.asarray(width, dtype=object))]
+    lateral = math.prod(float(w) for w in widths)
+    nc = float(array.n_unknowns)
+    unknowns = lateral * float(depth) * nc
+    fft = sides == "periodic" and method in ("auto", "fft")
+    if stream_depths:
+        nbytes = 48.0 * lateral * nc * (n_depths + 8) + 300.0 * nc**2 * lateral
+        seconds = 2e-8 * unknowns + 3e-6 * lateral * nc
+    elif fft:
+        nbytes = 24.0 * unknowns + 300.0 * nc**2 * lateral
+        seconds = 4e-7 * unknowns + 3e-6 * lateral * nc
+    elif method == "spsolve":
+        nbytes = 400.0 * unknowns + 1500.0 * lateral * nc
+        seconds = 2e-6 * unknowns + 3e-6 * lateral * nc
+    else:
+        nbytes = 40.0 * unknowns + 1500.0 * lateral * nc
+        seconds = 6e-7 * unknowns + 3e-6 * lateral * nc
+    size = " x ".join(str(w) for w in widths)
+    what = f"a {size} x {depth} slab ({unknowns:.3g} unknowns)"
+    return Estimate(what, nbytes, seconds)
+
+
+def _load_exponent(slab: Slab, ld: Load) -> int:
+    """``e`` such that the load divided by ``2**e`` has terms of order one; 0 for loads
+    within :data:`~granstress.model.scale.UNIT_RANGE` of one (solved as they are)."""
+    fmax = slab.load_max(ld)
+    if not math.isfinite(fmax):
+        raise InputError("force", "must be finite numbers")
+    if fmax == 0.0 or 1.0 / UNIT_RANGE <= fmax <= UNIT_RANGE:
+        return 0
+    return math.frexp(fmax)[1]
+
+
+def _check_solution(resp: SlabResponse | StreamResponse, e: int) -> None:
+    """Refuse forces that overflowed, or would overflow once scaled by ``2**e``."""
+    with np.errstate(all="ignore"):
+        peak = float(np.max(np.abs(resp.x), initial=0.0))
+    if not math.isfinite(peak) or not math.isfinite(resp.residual):
+        raise InputError(
+            "force", "the contact forces cannot be computed in float64 (they overflow)"
+        )
+    if e and not math.isfinite(float(np.ldexp(peak, e))):
+        raise InputError(
+            "force",
+            f"the largest contact force of this load is {peak:.3g} times 2^{e}, beyond "
+            "float64 (about 1.8e308): use a smaller load",
+        )
+
+
+def _check_finite(out: dict[str, Any]) -> None:
+    """Refuse a response whose summary numbers overflowed (a false success otherwise)."""
+    for key in ("residual", "max_force", "total_load", "reaction"):
+        if key in out and not np.all(np.isfinite(np.asarray(out[key], dtype=float))):
+            raise InputError(
+                "force", f"the {key.replace('_', ' ')} overflows float64: use a smaller load"
+            )
 
 
 def _resolve_layer(
@@ -213,6 +345,7 @@ def respond(
     stream_depths: bool = False,
     depths: Sequence[int] | None = None,
     progress: Progress | None = None,
+    check_resources: bool = True,
 ) -> Response:
     """Cut a slab from ``array``, load it, solve it and say what it means.
 
@@ -249,6 +382,9 @@ def respond(
         Layers whose cut a streaming solve keeps (default 16 spread over the depth).
     progress : callable, optional
         ``progress(stage, fraction)``.
+    check_resources : bool
+        Refuse a slab that cannot fit in the available memory (or would take longer
+        than :data:`~granstress.core.resources.MAX_SECONDS`) before building it.
 
     Returns
     -------
@@ -257,7 +393,8 @@ def respond(
     Raises
     ------
     InputError
-        On inconsistent options.
+        On inconsistent options, a slab too large for this machine, or forces that
+        overflow float64.
     SingularSystemError
         When the slab is singular or ill-conditioned and ``singular="raise"``.
     """
@@ -267,28 +404,51 @@ def respond(
         raise InputError("depths", "only with --stream")
     if stream_depths and sides != "periodic":
         raise InputError("stream", "streaming needs periodic sides")
+    if check_resources:
+        est = estimate_respond(
+            array,
+            width,
+            depth,
+            sides=sides,
+            method=method,
+            stream_depths=stream_depths,
+            n_depths=16 if depths is None else len(depths),
+        )
+        check_fits(est, "width", "use a smaller --width or --depth")
+    norm = normalise(array)
+    array = norm.array
     layer_v, choice = _resolve_layer(array, layer, timings)
     t0 = time.perf_counter()
     slab = build_slab(array, width, depth, layer=layer_v, sides=sides, floor=floor)
     ld = _build_load(slab, load, force, at, at_layer, grain)
+    e = _load_exponent(slab, ld)
+    ld_solved = ld if e == 0 else ld * math.ldexp(1.0, -e)
     timings["build"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     if progress is not None:
         progress("solving", 0.0)
     if stream_depths:
-        resp = stream(slab, ld, depths=depths, singular=singular, progress=progress)
+        resp = stream(slab, ld_solved, depths=depths, singular=singular, progress=progress)
     else:
-        resp = solve(slab, ld, method=method, singular=singular, progress=progress)
+        resp = solve(slab, ld_solved, method=method, singular=singular, progress=progress)
+    _check_solution(resp, e)
     timings["solve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     if progress is not None:
         progress("measuring rays", 0.0)
     resp.ray_measurement  # noqa: B018  (measured here, timed as its own stage)
+    resp.tension  # noqa: B018
+    if e:
+        resp = resp.rescaled(ld, e)
     predicted = resp.predicted_rays
     timings["measure"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     grow = mode_warnings(array, depth, _layer_vector(layer_v, array.dimension), resp.conditioning)
     timings["dispersion"] = time.perf_counter() - t0
     law, law_notes = constitutive_law(array, predicted)
+    tension = resp.tension.warning()
+    notes = law_notes + grow + ([tension] if tension else [])
     timings["total"] = time.perf_counter() - t_start
-    return Response(resp, law, law_notes + grow, choice, timings)
+    out = Response(resp, law, notes, choice, timings, length_unit=norm.scale)
+    _check_finite(resp.to_dict(predicted=False))
+    return out

@@ -15,6 +15,7 @@ The rays of a single point load are measured by :mod:`granstress.transmission.ra
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -34,7 +35,87 @@ from granstress.transmission.rays import (
 )
 from granstress.transmission.slab import Slab
 
-__all__ = ["CutProfile", "SlabResponse", "StreamResponse", "TransmittedProfile"]
+__all__ = [
+    "TENSION_RTOL",
+    "CutProfile",
+    "SlabResponse",
+    "StreamResponse",
+    "TensionSummary",
+    "TransmittedProfile",
+]
+
+#: A contact is in tension when its normal force is below ``-TENSION_RTOL`` times the
+#: load (rounding noise of a contact that carries nothing is not tension).
+TENSION_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class TensionSummary:
+    """Contacts whose normal force pulls (rigid grains without cohesion cannot pull).
+
+    The normal force of a contact is ``f . n`` (``f`` the force its first grain exerts
+    on its second, ``n`` the normal from the first to the second): positive when
+    compressive. A support of a smooth floor pushes along ``up``.
+
+    Attributes
+    ----------
+    contacts : int
+        Contacts counted (every contact of the slab, supports included; a streamed
+        response: those of the kept layers).
+    in_tension : int
+        Contacts with a normal force below ``-tolerance * load``.
+    max_tensile_force : float
+        Largest tensile normal force (its magnitude; 0 when none is in tension).
+    load : float
+        The load it is compared with: the magnitude of the total load (its largest
+        term when the total vanishes).
+    tolerance : float
+        :data:`TENSION_RTOL`.
+    layers : str
+        ``"all"`` or ``"kept"`` (a streamed response).
+    """
+
+    contacts: int
+    in_tension: int
+    max_tensile_force: float
+    load: float
+    tolerance: float = TENSION_RTOL
+    layers: str = "all"
+
+    @property
+    def share(self) -> float:
+        """Share of the counted contacts in tension."""
+        return self.in_tension / self.contacts if self.contacts else 0.0
+
+    @property
+    def relative(self) -> float:
+        """Largest tensile force over the load."""
+        return self.max_tensile_force / self.load if self.load > 0 else 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the ``tension`` of ``respond --json``)."""
+        return {
+            "contacts": self.contacts,
+            "in_tension": self.in_tension,
+            "share": self.share,
+            "max_tensile_force": self.max_tensile_force,
+            "max_tensile_relative": self.relative,
+            "load": self.load,
+            "tolerance": self.tolerance,
+            "layers": self.layers,
+        }
+
+    def warning(self) -> str | None:
+        """The plain warning when some contact is in tension (None otherwise)."""
+        if not self.in_tension:
+            return None
+        where = "" if self.layers == "all" else " of the kept layers"
+        return (
+            f"{self.in_tension} of {self.contacts} contacts{where} ({self.share:.1%}) carry "
+            f"tension, the largest {self.relative:.3g} times the load: rigid grains without "
+            "cohesion would open there, so this solution needs cohesive contacts and is not "
+            "admissible for a cohesionless packing"
+        )
 
 
 # ---------------------------------------------------------------- profiles
@@ -123,6 +204,54 @@ class _ResponseBase:
     slab: Slab
     load: Load
 
+    def rescaled(self, load: Load, e: int):
+        """This response multiplied by ``2**e`` (exactly), as the response to ``load``.
+
+        Statics is linear: the response to ``load`` is ``2**e`` times the one to
+        ``load / 2**e``. The measurements that do not depend on the size of the load
+        (rays, shares, the count of tensile contacts) are taken from this response,
+        where they were computed without overflow; the forces are scaled.
+
+        Parameters
+        ----------
+        load : Load
+            The load, ``2**e`` times ``self.load``.
+        e : int
+
+        Returns
+        -------
+        SlabResponse or StreamResponse
+        """
+        changes: dict[str, Any] = {
+            "load": load,
+            "x": np.ldexp(self.x, e),
+            "residual": float(np.ldexp(self.residual, e)),
+        }
+        if isinstance(self, StreamResponse):
+            changes["totals"] = np.ldexp(self.totals, e)
+        new = dataclasses.replace(self, **changes)  # type: ignore[type-var]
+        t = self.tension
+        known = {
+            "ray_measurement": self.ray_measurement,
+            "_predicted": (
+                [
+                    r if r.amplitude is None
+                    else dataclasses.replace(r, amplitude=float(np.ldexp(r.amplitude, e)))
+                    for r in self.predicted_rays
+                ],
+                self.predicted_rays_note,
+            ),
+            "tension": dataclasses.replace(
+                t,
+                max_tensile_force=float(np.ldexp(t.max_tensile_force, e)),
+                load=float(np.ldexp(t.load, e)),
+            ),
+        }  # fmt: skip
+        if isinstance(self, SlabResponse):
+            known["max_force"] = float(np.ldexp(self.max_force, e))
+        new.__dict__.update(known)  # the cached properties, already known
+        return new
+
     # subclasses provide x of a layer (full column numbering)
     def layer_unknowns(self, t: int) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -134,6 +263,57 @@ class _ResponseBase:
         if s.sides != "periodic":
             return None
         return float(s.width[0] * np.linalg.norm(s.layer_vectors[0]))
+
+    def _normal_weights(self, t: int) -> np.ndarray:
+        """Normal force per unit unknown of every column of layer t, (n_columns,)."""
+        s = self.slab
+        lay = s.layout
+        dp = s.cell.unknowns_per_contact[lay.contact]
+        inst = np.repeat(np.arange(lay.n_instances), dp)
+        normals = s.cell.normals[lay.contact][inst]
+        w = np.einsum("cd,cd->c", s.column_directions(t), normals)
+        if s.floor == "smooth" and t >= s.depth - s.max_span:
+            comp = np.arange(lay.n_columns) - lay.first_col[:-1][inst]
+            w = np.where(s.support_mask(t)[inst], (comp == 0).astype(float), w)
+        return w
+
+    def _tension_of_layers(self, layers: np.ndarray, rows: np.ndarray) -> TensionSummary:
+        """Tension over some layers; ``rows[i]`` is the row of ``self.x`` of layer i."""
+        s = self.slab
+        lay = s.layout
+        starts = lay.first_col[:-1]
+        tot = np.asarray(s.load_total(self.load), dtype=float)
+        big = float(np.max(np.abs(tot), initial=0.0))
+        total = big * float(np.linalg.norm(tot / big)) if big > 0 else 0.0
+        scale = total if total > 0 else s.load_max(self.load)
+        tol = TENSION_RTOL * scale
+        count, worst = 0, 0.0
+        plain_limit = s.depth - s.max_span if s.floor == "smooth" else s.depth
+        w_plain = None
+
+        def tally(fn: np.ndarray) -> None:
+            nonlocal count, worst
+            pull = fn < -tol
+            count += int(np.count_nonzero(pull))
+            if pull.any():
+                worst = max(worst, float(-fn[pull].min()))
+
+        for a in range(0, len(layers), 256):
+            ts, rs = layers[a : a + 256], rows[a : a + 256]
+            plain = ts < plain_limit
+            if plain.any():
+                if w_plain is None:
+                    w_plain = self._normal_weights(int(ts[plain][0]))
+                tally(np.add.reduceat(self.x[rs[plain]] * w_plain, starts, axis=1))
+            for t, r in zip(ts[~plain], rs[~plain], strict=True):
+                tally(np.add.reduceat(self.x[r] * self._normal_weights(int(t)), starts))
+        return TensionSummary(
+            contacts=int(len(layers) * lay.n_instances),
+            in_tension=count,
+            max_tensile_force=worst,
+            load=scale,
+            layers="all" if len(layers) == s.depth else "kept",
+        )
 
     def layer_contact_forces(self, t: int) -> np.ndarray:
         """Force vectors of the contacts owned by layer t, (n_inst, d)."""
@@ -383,6 +563,12 @@ class SlabResponse(_ResponseBase):
         return P, Fv
 
     @cached_property
+    def tension(self) -> TensionSummary:
+        """The contacts in tension, over the whole slab."""
+        layers = np.arange(self.slab.depth)
+        return self._tension_of_layers(layers, layers)
+
+    @cached_property
     def max_force(self) -> float:
         """Largest contact force magnitude (computed by chunks of layers)."""
         if "contact_forces" in self.__dict__:
@@ -553,6 +739,7 @@ class SlabResponse(_ResponseBase):
             "reaction": react.tolist(),
             "reaction_error": float(np.max(np.abs(react - tot))),
             "max_force": self.max_force,
+            "tension": self.tension.to_dict(),
             "rays": [r.brief() for r in meas.rays],
             "ray_details": meas.to_dict(),
             "predicted_rays": [r.to_dict() for r in self.predicted_rays] if predicted else [],
@@ -605,6 +792,12 @@ class StreamResponse(_ResponseBase):
         """The requested depths."""
         return np.asarray(self.depths)
 
+    @cached_property
+    def tension(self) -> TensionSummary:
+        """The contacts in tension, over the kept layers."""
+        layers = np.asarray(self.layers, dtype=int)
+        return self._tension_of_layers(layers, np.arange(len(layers)))
+
     def to_dict(self, predicted: bool = True) -> dict[str, Any]:
         """JSON-ready summary."""
         meas = self.ray_measurement
@@ -615,6 +808,7 @@ class StreamResponse(_ResponseBase):
             "residual_layers": [int(t) for t in self.depths],
             "depths": [int(t) for t in self.depths],
             "load": self.load.to_dict(),
+            "tension": self.tension.to_dict(),
             "rays": [r.brief() for r in meas.rays],
             "ray_details": meas.to_dict(),
             "predicted_rays": [r.to_dict() for r in self.predicted_rays] if predicted else [],
