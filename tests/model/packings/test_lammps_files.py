@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gzip
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -190,3 +191,37 @@ def test_search_at_scale_matches_brute_force_neighbours(jammed: dict) -> None:
                     found.add((a, b))
     assert {(int(p), int(q)) for p, q in zip(i, j, strict=True)} == found
     assert len(i) == len(found)  # no pair twice (the cell is large enough)
+
+
+def test_general_triclinic_dump_and_data(tmp_path: Path) -> None:
+    """LAMMPS 'general triclinic' boxes: the cell vectors a, b, c are written as they are."""
+    dump, data = tmp_path / "gen.dump", tmp_path / "gen.data"
+    prim = np.array([[1.0, 0.2, 0.0], [0.3, 1.0, 0.1], [0.1, 0.2, 1.0]])
+    rows = " ".join(f"a{k + 1} {' '.join(map(repr, prim[k].tolist()))}" for k in range(3))
+    run_lammps(
+        f"""
+units metal
+atom_style sphere
+boundary p p p
+lattice custom 1.0 {rows} basis 0 0 0 triclinic/general
+create_box 1 NULL 0 3 0 3 0 3
+create_atoms 1 box
+set type 1 diameter 1.2
+pair_style zero 1.0
+pair_coeff * *
+dump d all custom 1 {dump} id radius x y z
+dump_modify d triclinic/general yes format float %.17g
+run 0
+write_data {data} triclinic/general
+"""
+    )
+    # one sphere per primitive cell: its contacts are the lattice vectors shorter than 1.2
+    n = np.array(list(itertools.product(range(-2, 3), repeat=3)))
+    lengths = np.linalg.norm(n @ prim, axis=1)
+    per_grain = int(np.count_nonzero((lengths > 0) & (lengths < 1.2)))
+    for path in (dump, data):
+        raw = load_packing(path)
+        np.testing.assert_allclose(raw.lattice, 3 * prim, atol=1e-12)
+        res = import_packing(path)
+        assert res.info.grains == 27
+        assert res.info.contacts == 27 * per_grain // 2
