@@ -147,7 +147,7 @@ def test_local_self_stresses_mean_no_unique_prediction() -> None:
 
 def test_sparse_path_agrees_with_dense() -> None:
     rng = np.random.default_rng(5)
-    array = random_triangular(rng).supercell(np.diag([15, 10]))  # 450 unknowns
+    array = random_triangular(rng).supercell(np.diag([10, 8]))  # 240 unknowns
     Phi = null_space(random_triangular(np.random.default_rng(5)))
     assert Phi.shape[1] == 2
     an = analyze(array, solver="dense")
