@@ -71,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="10^3 disks only")
     ap.add_argument("--sizes", type=int, nargs="*", help="2D harmonic cases of these sizes")
+    ap.add_argument("--engines", nargs="*", choices=("numpy", "lammps"), help="only these")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", metavar="FILE", help="write the numbers as JSON here")
     args = ap.parse_args(argv)
@@ -84,6 +85,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for d, n, p, law, engines in cases:
+        if args.engines:
+            engines = tuple(e for e in engines if e in args.engines)
         got = {}
         for engine in engines:
             row = one(engine, d, n, p, law, args.seed)
@@ -118,7 +121,7 @@ def write(args: argparse.Namespace, rows: list[dict]) -> None:
             "machine": platform.machine(),
             "cpus": os.cpu_count(),
             "load_average": os.getloadavg(),
-            "command": "python bench/jam.py" + (" --quick" if args.quick else ""),
+            "command": "python bench/jam.py " + " ".join(sys.argv[1:]),
         }
         Path(args.out).write_text(json.dumps({"meta": meta, "cases": rows}, indent=2) + "\n")
 

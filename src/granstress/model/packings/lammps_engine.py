@@ -51,6 +51,13 @@ FRICTION_BLOCK = 2000
 FRICTION_BLOCKS = 100
 
 
+#: FIRE steps allowed per minimisation: this plus this many per grain (LAMMPS's FIRE
+#: creeps along the soft modes of a packing near jamming; the residual it reached
+#: is reported).
+MAX_FIRE_STEPS = 50_000
+MAX_FIRE_STEPS_PER_GRAIN = 100
+
+
 class LammpsMissing(GranstressError):
     """The ``lammps`` module (extra ``granstress[lammps]``) cannot be loaded."""
 
@@ -311,7 +318,8 @@ class LammpsSystem:
         # at the round-off floor
         ftol = floor if polish else J.COARSE_FTOL * fmean
         before = int(self.lmp.get_thermo("step"))
-        self.lmp.command(f"minimize 0.0 {_f(ftol)} 1000000 2000000")
+        steps = MAX_FIRE_STEPS + MAX_FIRE_STEPS_PER_GRAIN * self.n
+        self.lmp.command(f"minimize 0.0 {_f(ftol)} {steps} {2 * steps}")
         steps = int(self.lmp.get_thermo("step")) - before
         return steps, self.residual()
 
