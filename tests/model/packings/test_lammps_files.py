@@ -225,3 +225,31 @@ write_data {data} triclinic/general
         res = import_packing(path)
         assert res.info.grains == 27
         assert res.info.contacts == 27 * per_grain // 2
+
+
+def test_large_blocks_parse_the_same_on_every_path(tmp_path: Path) -> None:
+    """Blocks of 10^4 rows and more go through pyarrow's reader when they are plain
+    single-space columns; padded columns fall back. Both give the same numbers."""
+    rng = np.random.default_rng(4)
+    n = 12000
+    x = rng.uniform(0, 100, (n, 3))
+    x[:, 2] = rng.uniform(0, 5, n)
+    radii = rng.uniform(0.3, 0.5, n)
+    head = (
+        f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS pp pp pp\n"
+        "0 100\n0 100\n0 5\nITEM: ATOMS id radius x y z\n"
+    )
+    plain = [
+        f"{k + 1} {r!r} {a!r} {b!r} {c!r}"
+        for k, (r, (a, b, c)) in enumerate(zip(radii.tolist(), x.tolist(), strict=True))
+    ]
+    padded = [line.replace(" ", "   ") + "  " for line in plain]
+    out = []
+    for name, rows in (("plain", plain), ("padded", padded)):
+        path = tmp_path / f"{name}.dump"
+        path.write_text(head + "\n".join(rows) + "\n")
+        out.append(read_dump(path))
+    for raw in out:
+        np.testing.assert_array_equal(raw.positions, x)
+        np.testing.assert_array_equal(raw.radii, radii)
+        assert raw.ids == list(range(1, n + 1))

@@ -38,6 +38,7 @@ Contacts (``dump local``)
 
 from __future__ import annotations
 
+import io
 import os
 import warnings
 from dataclasses import dataclass
@@ -133,6 +134,9 @@ def _floats(lines: list[str], first: int, columns: list[str], want: list[int]) -
     """
     ncol = len(columns)
     n = len(lines)
+    fast = _arrow_floats(lines, ncol)
+    if fast is not None:
+        return fast[:, want]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
@@ -157,6 +161,36 @@ def _floats(lines: list[str], first: int, columns: list[str], want: list[int]) -
                     f"line {first + k}", f"column {columns[w]!r} is not a number: {tokens[w]!r}"
                 ) from None
     return out
+
+
+def _arrow_floats(lines: list[str], ncol: int) -> np.ndarray | None:
+    """A block of single-space separated numbers parsed by pyarrow's CSV reader.
+
+    None when the block is not exactly that (padded columns, a non-number, a short
+    row): the caller then parses it itself.
+    """
+    if len(lines) < 10_000:
+        return None
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    names = [f"c{k}" for k in range(ncol + 1)]
+    try:
+        table = pacsv.read_csv(
+            io.BytesIO("\n".join(lines).encode()),
+            read_options=pacsv.ReadOptions(column_names=names[:ncol]),
+            parse_options=pacsv.ParseOptions(delimiter=" "),
+            convert_options=pacsv.ConvertOptions(
+                column_types={name: pa.float64() for name in names}
+            ),
+        )
+    except (pa.ArrowInvalid, pa.ArrowTypeError, UnicodeError):
+        return None
+    if table.num_rows != len(lines) or table.num_columns != ncol:
+        return None
+    if any(table.column(k).null_count for k in range(ncol)):
+        return None
+    return np.column_stack([table.column(k).to_numpy() for k in range(ncol)])
 
 
 def _ids(values: np.ndarray, where: str) -> list[int]:
