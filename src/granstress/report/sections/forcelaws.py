@@ -57,7 +57,7 @@ EXPECTED_EXPONENT = {law: 1.0 / (2.0 * (a - 1.0)) for law, a in LAWS.items()}
 #: Pressures enter the fit of the exponent only where p N^2 is at least this (below,
 #: the finite packing is within a few contacts of isostatic: Goodrich, Liu and Nagel,
 #: PRL 109, 095704, 2012).
-SCALING_MIN_PN2 = 1.0
+SCALING_MIN_PN2 = 0.5
 
 #: The fitted exponent must be within this many standard errors of the expected one ...
 SCALING_SIGMAS = 3.0
