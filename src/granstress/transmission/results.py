@@ -100,7 +100,7 @@ class TensionSummary:
             "share": self.share,
             "max_tensile_force": self.max_tensile_force,
             "max_tensile_relative": self.relative,
-            "load": self.load,
+            "load_magnitude": self.load,
             "tolerance": self.tolerance,
             "layers": self.layers,
         }
