@@ -104,13 +104,20 @@ class PeriodicAnalysis:
 
     #: Column ordering of the sparse LU: ``"dissection"`` (geometric nested dissection
     #: on the grain positions, :func:`granstress.core.linalg.nested_dissection`),
-    #: ``"colamd"``, or ``"auto"``: dissection in 3D (15-30 % less fill and time than
-    #: COLAMD on fcc cells), COLAMD in 2D (where it is as good and cheaper).
+    #: ``"colamd"``, or ``"auto"``: dissection for square 3D cells of frictionless
+    #: aspherical grains (15-30 % less fill and time than COLAMD on fcc cells), COLAMD
+    #: otherwise (as good in 2D, and 2 to 4 times less fill on sphere networks).
     ordering = "auto"
 
     def _dissection(self) -> bool:
+        a = self.array
         if self.ordering == "auto":
-            return self.array.dimension == 3
+            return bool(
+                a.dimension == 3
+                and a.n_unknowns == a.n_equations
+                and not a.is_sphere.any()
+                and not a.friction.any()
+            )
         return self.ordering == "dissection"
 
     def _row_positions(self) -> tuple[np.ndarray, np.ndarray]:
