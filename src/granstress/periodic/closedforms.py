@@ -592,6 +592,16 @@ class _ClosedForm:
     extra: dict[str, Any]
 
 
+#: The paper's closed form of every kind, in words.
+PAPER_EQUATIONS = {
+    "triangular": "Tr(P.S) = 0, P = R m2 R a1 - R m1 R a2 (eqs. 6-7)",
+    "fcc": "(a1 x a2 m3 x m4 - a3 x a4 m1 x m2) : S = 0, six circuits (eq. 10)",
+    "cubic": "only normal stresses along the lattice axes (span of a_i a_i)",
+    "honeycomb": "c x sigma x (a1 - a2) = 0 (eq. 13)",
+    "diamond": "c x sigma.(a1 x a2 + a2 x a3 + a3 x a1) = 0 (eq. 14)",
+}
+
+
 def _triangular_form(array: PeriodicArray, engine_N: np.ndarray, rtol: float) -> _ClosedForm:
     P = triangular_order_parameter(array)
     tr = float(np.trace(P))
@@ -601,7 +611,7 @@ def _triangular_form(array: PeriodicArray, engine_N: np.ndarray, rtol: float) ->
         "relative_trace_P": tr / float(np.linalg.norm(_sym(P))),
         "chirality": chirality(array),
     }
-    paper = "Tr(P.S) = 0, P = R m2 R a1 - R m1 R a2 (eqs. 6-7)"
+    paper = PAPER_EQUATIONS["triangular"]
     return _ClosedForm(triangular_law(array), paper, 1, extra)
 
 
@@ -615,7 +625,7 @@ def _fcc_form(array: PeriodicArray, engine_N: np.ndarray, rtol: float) -> _Close
         if paper_eqs is None
         else subspace_distance(paper_eqs, engine_N, rtol),
     }
-    paper = "(a1 x a2 m3 x m4 - a3 x a4 m1 x m2) : S = 0, six circuits (eq. 10)"
+    paper = PAPER_EQUATIONS["fcc"]
     return _ClosedForm(fcc_circuit_equations(array), paper, 3, extra)
 
 
@@ -624,7 +634,7 @@ def _cubic_form(array: PeriodicArray, engine_N: np.ndarray, rtol: float) -> _Clo
     G = array.translations @ array.translations.T
     ortho = bool(np.max(np.abs(G - np.diag(np.diag(G)))) <= 1e-12 * np.max(np.abs(G)))
     extra = {"orthogonal_axes": ortho, "supported": cubic_supported_stresses(array).tolist()}
-    paper = "only normal stresses along the lattice axes (span of a_i a_i)"
+    paper = PAPER_EQUATIONS["cubic"]
     return _ClosedForm(cubic_law(array), paper, d * (d - 1) // 2, extra)
 
 
@@ -639,9 +649,9 @@ def _two_grain_form(array: PeriodicArray, engine_N: np.ndarray, rtol: float) -> 
     extra["general_distance"] = subspace_distance(gen, engine_N, rtol)
     displaced = not np.allclose(c, 0.0, atol=1e-12 * array.length_scale)
     if honeycomb:
-        paper = "c x sigma x (a1 - a2) = 0 (eq. 13)"
+        paper = PAPER_EQUATIONS["honeycomb"]
         return _ClosedForm(honeycomb_law(array), paper, 1 if displaced else 0, extra)
-    paper = "c x sigma.(a1 x a2 + a2 x a3 + a3 x a1) = 0 (eq. 14)"
+    paper = PAPER_EQUATIONS["diamond"]
     return _ClosedForm(diamond_law(array), paper, 3 if displaced else 0, extra)
 
 
@@ -704,8 +714,46 @@ def _note(kind: str, form: _ClosedForm, an: Any, distance: float) -> str:
     return note
 
 
+#: Failures of a closed form's own geometry (or of its size) that mean "this closed
+#: form does not apply to this array", never that the array is invalid.
+_NOT_APPLICABLE = (InputError, ArithmeticError, ValueError, np.linalg.LinAlgError, MemoryError)
+
+
+def _engine_summary(an: Any, square: bool) -> tuple[dict, str | None]:
+    """The engine's side of the comparison; a part the engine cannot give (e.g. not
+    enough memory for the first-order terms of a huge cell) becomes None and a note."""
+    out: dict = {"engine_class": an.class_, "engine_stress_dimension": an.stress_dimension}
+    problem = None
+    try:
+        out["engine_equations"] = np.asarray(an.constitutive_equations).tolist()
+    except _NOT_APPLICABLE as exc:
+        out["engine_equations"] = None
+        problem = f"the engine's equations are not available ({type(exc).__name__}: {exc})"
+    try:
+        out["engine_differential_equations"] = len(an.differential_equations) if square else 0
+    except _NOT_APPLICABLE as exc:
+        out["engine_differential_equations"] = None
+        problem = problem or (
+            f"the engine's differential terms are not available ({type(exc).__name__}: {exc})"
+        )
+    return out, problem
+
+
+def _not_applicable(out: dict, why: str) -> dict:
+    out.update(
+        paper_equation=PAPER_EQUATIONS.get(out["kind"]), equations=[], rank=0,
+        expected_rank=None, distance=None, agrees=None, applies=False, note=why,
+    )  # fmt: skip
+    return out
+
+
 def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL, analysis: Any = None) -> dict:
     """Compare the paper's closed form for this array with the engine.
+
+    The closed forms are an extra: when none applies, or the one that seems to apply
+    cannot be formed for this array (its three lattice vectors do not close a
+    triangle, two normals are parallel, the cell is too large), the report says so
+    (``applies`` false, ``note`` why) and never raises for a valid array.
 
     Parameters
     ----------
@@ -719,7 +767,7 @@ def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL, analysis: 
     Returns
     -------
     dict
-        ``kind``, ``paper_equation``, ``equations`` (list of d x d lists),
+        ``kind``, ``applies``, ``paper_equation``, ``equations`` (list of d x d lists),
         ``rank``, ``expected_rank`` (what the paper's counting gives),
         ``engine_class``, ``engine_stress_dimension``, ``engine_equations``,
         ``engine_differential_equations``, ``distance`` (:func:`subspace_distance`
@@ -729,31 +777,41 @@ def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL, analysis: 
     from granstress.periodic.analysis import analyze
 
     an = analysis if analysis is not None else analyze(array, rtol)
-    engine_N = an.constitutive_equations
     square = an.class_ not in ("hyperstatic", "hypostatic")
-    out: dict = {
-        "kind": (kind := detect_kind(array)),
-        "engine_class": an.class_,
-        "engine_stress_dimension": an.stress_dimension,
-        "engine_equations": engine_N.tolist(),
-        "engine_differential_equations": len(an.differential_equations) if square else 0,
-    }
+    try:
+        kind = detect_kind(array)
+    except _NOT_APPLICABLE:
+        kind = None
+    engine, problem = _engine_summary(an, square)
+    out: dict = {"kind": kind, **engine}
     if kind is None:
-        out.update(
-            paper_equation=None, equations=[], rank=0, expected_rank=None, distance=None,
-            agrees=None, note="No closed form of the paper applies to this array.",
-        )  # fmt: skip
-        return out
-    form = _FORMS[kind](array, engine_N, rtol)
-    dist = subspace_distance(form.equations, engine_N, rtol)
+        return _not_applicable(out, "No closed form of the paper applies to this array.")
+    if problem is not None:
+        return _not_applicable(
+            out, f"The {kind} closed form is not compared with the engine: {problem}."
+        )
+    engine_N = an.constitutive_equations
+    try:
+        form = _FORMS[kind](array, engine_N, rtol)
+        dist = subspace_distance(form.equations, engine_N, rtol)
+        rank = _rank(form.equations, rtol)
+        note = _note(kind, form, an, dist)
+    except _NOT_APPLICABLE as exc:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        return _not_applicable(
+            out,
+            f"The paper's {kind} closed form does not apply to this array ({why}); "
+            "the analysis above does not depend on it.",
+        )
     out.update(
         paper_equation=form.paper,
         equations=np.asarray(form.equations).tolist(),
-        rank=_rank(form.equations, rtol),
+        rank=rank,
         expected_rank=form.expected,
         distance=dist,
         agrees=bool(dist < 1e-8),
-        note=_note(kind, form, an, dist),
+        applies=True,
+        note=note,
         **form.extra,
     )
     return out
