@@ -249,10 +249,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("file", "granstress modes samples 2D arrays (3D: use the library)")
     if np.gcd(*layer) != 1:
         raise InputError("layer", f"gcd(I, J) must be 1, got {layer}")
-    est = estimate_modes(array, n, layer)
-    check_fits(est, "samples", "use fewer --samples")
     norm = normalise(array)
     arr = norm.array
+    est = estimate_modes(arr, n, layer)
+    check_fits(est, "samples", "use fewer --samples")
     with _Heartbeat(est, enabled=not getattr(args, "no_progress", False)) as beat:
         disp = dispersion(arr, brillouin_zone(arr, n, layer), layer)
         beat.stage = "rays and layer verdict"

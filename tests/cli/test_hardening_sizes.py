@@ -1,0 +1,188 @@
+"""Sizes: memory and time estimated before allocating, refused with the estimate and
+the available memory, progress on slow runs, and huge numbers as one-line errors."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from slabcases import triangular
+
+import granstress.cli.modes as modes_cli
+from granstress.cli import main
+from granstress.core.errors import InputError
+from granstress.core.resources import (
+    Estimate,
+    available_memory,
+    check_fits,
+    format_bytes,
+    format_seconds,
+)
+from granstress.model.generators import generate
+from granstress.model.io import dumps_array
+from granstress.transmission.facade import estimate_respond
+
+ENV = {**os.environ, "COLUMNS": "100"}
+
+
+def granstress_command() -> list[str]:
+    script = Path(sys.executable).with_name("granstress")
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "granstress"]
+
+
+@pytest.fixture
+def tri_file(tmp_path) -> Path:
+    path = tmp_path / "tri.json"
+    path.write_text(dumps_array(triangular()))
+    return path
+
+
+@pytest.fixture
+def cubic_file(tmp_path) -> Path:
+    path = tmp_path / "cubic.json"
+    path.write_text(dumps_array(generate("cubic", seed=1)))
+    return path
+
+
+def _refused(capsys, argv: list[str], field: str) -> str:
+    t0 = time.perf_counter()
+    assert main(argv) == 2
+    assert time.perf_counter() - t0 < 30  # refused before any allocation
+    out, err = capsys.readouterr()
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"granstress: error: {field}: "), err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    "size",
+    [
+        ["--width", "1e12", "--depth", "5"],
+        ["--width", "1000000", "--depth", "1000000"],
+        ["--sides", "walls", "--width", "1e9", "--depth", "5"],
+    ],
+)
+def test_respond_refuses_slabs_that_cannot_fit(capsys, tri_file, size):
+    msg = _refused(capsys, ["respond", str(tri_file), *size], "width")
+    assert re.search(r"needs about [\d.]+ [KMGTPE]iB and ", msg), msg
+    assert re.search(r"this machine has [\d.]+ [KMGTPE]?i?B of memory available", msg), msg
+
+
+def test_respond_refuses_a_3d_slab_that_cannot_fit(capsys, cubic_file):
+    msg = _refused(
+        capsys, ["respond", str(cubic_file), "--width", "100000", "100000", "--depth", "5"], "width"
+    )
+    assert "100000 x 100000 x 5 slab" in msg
+
+
+def test_the_memory_limit_can_be_lowered(capsys, tri_file, monkeypatch):
+    monkeypatch.setenv("GRANSTRESS_MEMORY_LIMIT", "1M")
+    assert available_memory() <= 2**20
+    msg = _refused(capsys, ["respond", str(tri_file), "--width", "300", "--depth", "300"], "width")
+    assert "1 MiB of memory available" in msg
+    monkeypatch.delenv("GRANSTRESS_MEMORY_LIMIT")
+    assert main(["respond", str(tri_file), "--width", "30", "--depth", "10"]) == 0
+
+
+def test_estimates_grow_with_the_sizes_and_the_solver():
+    arr = triangular()
+    a = estimate_respond(arr, 100, 100)
+    b = estimate_respond(arr, 1000, 100)
+    c = estimate_respond(arr, 1000, 1000)
+    assert a.bytes < b.bytes < c.bytes and a.seconds < b.seconds < c.seconds
+    walls = estimate_respond(arr, 1000, 1000, sides="walls")
+    stream = estimate_respond(arr, 1000, 1000, stream_depths=True)
+    assert stream.bytes < c.bytes < walls.bytes
+    assert "1000 x 1000 slab (3e+06 unknowns)" in c.what
+    huge = estimate_respond(arr, 10**200, 10**200)
+    with pytest.raises(InputError, match="needs about"):
+        check_fits(huge, "width")
+
+
+def test_check_fits_and_formats():
+    ok = Estimate("a small thing", 1e3, 1.0)
+    check_fits(ok, "x", available=10**9)
+    with pytest.raises(InputError, match="but this machine has 1 KiB of memory available"):
+        check_fits(Estimate("a big thing", 1e6, 1.0), "x", available=1024)
+    with pytest.raises(InputError, match="would take 31.7 years"):
+        check_fits(Estimate("a long thing", 1.0, 1e9), "x", available=10**9)
+    assert format_bytes(3 * 2**30) == "3 GiB" and format_seconds(7200) == "2 h"
+
+
+@pytest.mark.parametrize("samples", ["1e11", "100000000000"])
+def test_modes_refuses_samples_that_cannot_fit(capsys, tri_file, samples):
+    msg = _refused(capsys, ["modes", str(tri_file), "--samples", samples], "samples")
+    assert "100000000000 wavenumbers" in msg and "memory available" in msg
+
+
+@pytest.mark.parametrize("option", ["--depth", "--samples", "--layer"])
+def test_a_400_digit_number_is_one_line(capsys, tri_file, option):
+    big = "9" * 400
+    value = [big, "1"] if option == "--layer" else [big]
+    msg = _refused(capsys, ["modes", str(tri_file), option, *value], option.lstrip("-"))
+    assert "must be at most" in msg and "400-digit number" in msg
+    msg = _refused(capsys, ["respond", str(tri_file), "--width", "4", "--depth", big], "depth")
+
+
+def test_modes_estimate_follows_the_pencil_size():
+    arr = triangular()
+    small = modes_cli.estimate_modes(arr, 65, (1, 0))
+    skew = modes_cli.estimate_modes(arr, 65, (-1000, 1))
+    assert "pencil size 3)" in small.what and skew.seconds > 100 * small.seconds
+
+
+def test_heartbeat_lines_for_a_slow_sampling(capsys):
+    est = Estimate("1000000 wavenumbers", 1e6, 1e4)
+    with modes_cli._Heartbeat(est, enabled=True, every=0.05):
+        time.sleep(0.3)
+    err = capsys.readouterr().err.splitlines()
+    assert (
+        err[0]
+        == "granstress modes: sampling 1000000 wavenumbers: about 977 KiB and 2.8 h estimated"
+    )
+    assert len(err) >= 3 and all(ln.startswith("granstress modes: sampling (") for ln in err[1:])
+    with modes_cli._Heartbeat(Estimate("3 wavenumbers", 1.0, 0.01), enabled=True, every=0.05):
+        time.sleep(0.1)
+    assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize(
+    ("argv", "first"),
+    [
+        (["modes", "FILE", "--samples", "1e6"], "granstress modes: sampling 1000000 wavenumbers"),
+        (
+            ["respond", "FILE", "--width", "100000", "--depth", "100000", "--stream"],
+            "granstress respond: a 100000 x 100000 slab (3e+10 unknowns):",
+        ),
+    ],
+)
+def test_slow_runs_say_so_at_once_and_stop_on_sigterm(tmp_path, tri_file, argv, first):
+    argv = [str(tri_file) if a == "FILE" else a for a in argv]
+    proc = subprocess.Popen(
+        [*granstress_command(), *argv], cwd=tmp_path, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, env=ENV,
+    )  # fmt: skip
+    line = proc.stderr.readline().decode()
+    assert line.startswith(first) and "estimated" in line, line
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=30)  # within the watchdog's grace, not minutes
+    assert proc.returncode == 143, err
+    assert err.decode().strip().splitlines()[-1] == "granstress: terminated"
+    assert out == b"" and sorted(p.name for p in tmp_path.iterdir()) == ["tri.json"]
+
+
+def test_respond_progress_can_be_turned_off(capsys, tri_file, monkeypatch):
+    monkeypatch.setattr("granstress.core.resources.PROGRESS_AFTER", 0.0)
+    assert main(["respond", str(tri_file), "--width", "20", "--depth", "8", "--json"]) == 0
+    err = capsys.readouterr().err
+    assert "granstress respond: a 20 x 8 slab (480 unknowns):" in err and "estimated" in err
+    args = ["respond", str(tri_file), "--width", "20", "--depth", "8", "--json", "--no-progress"]
+    assert main(args) == 0
+    assert "granstress respond:" not in capsys.readouterr().err
