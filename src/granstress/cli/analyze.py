@@ -43,6 +43,7 @@ from granstress.core.linalg import RANK_RTOL, SPARSE_ANALYSIS_LIMIT, RankDecisio
 from granstress.core.serialize import to_jsonable
 from granstress.model.array import PeriodicArray
 from granstress.model.io import load_array
+from granstress.model.scale import normalise
 from granstress.periodic.analysis import PeriodicAnalysis, Progress, analyze
 from granstress.periodic.bloch import MAX_GRID, BlochScan, bloch_scan
 from granstress.periodic.closedforms import closed_form_report
@@ -171,6 +172,7 @@ def run(args: argparse.Namespace) -> int:
         0 on success (errors are raised as GranstressError).
     """
     array = load_array(args.file)
+    normalise(array)  # refuses a geometry float64 cannot resolve (a 1e308 contact point)
     grid = getattr(args, "bloch_scan", None)
     plot_to = getattr(args, "bloch_plot", None)
     if plot_to is not None and grid is None:
@@ -228,7 +230,7 @@ def forces_block(array: PeriodicArray, an: PeriodicAnalysis) -> MeasuredForces |
     given = int(np.count_nonzero(~np.isnan(f.reshape(len(f), -1)).any(axis=1)))
     if given < array.n_contacts:
         return {"complete": False, "given": given, "contacts": array.n_contacts}
-    return measured_forces(array, f, rtol=an.rtol, solver=an.solver)
+    return measured_forces(array, f, rtol=an.rtol, solver=an.solver, analysis=an)
 
 
 def _forces_dict(mf: MeasuredForces | dict, contacts: int) -> dict:
