@@ -190,3 +190,11 @@ def test_a_closed_form_whose_engine_side_runs_out_of_memory():
     assert "MemoryError" in cf["note"]
     ok = closed_form_report(a, analysis=an)
     assert ok["applies"] is True and ok["agrees"] is True
+
+
+def test_analyze_refuses_geometry_beyond_float64(capsys, tmp_path):
+    doc = json.loads(dumps_array(load_example("triangular-frictionless")))
+    doc["contacts"][0]["point"] = [1e308, 0.0]
+    assert main(["analyze", str(_file(tmp_path, "p.json", doc))]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith("granstress: error: contacts[0].point: lies 9.53e+307")
