@@ -2,8 +2,11 @@
 ``python bench/bloch.py``.
 
 Packings: harmonic jammed disk packings (``granstress.model.packings.jamming.jam``,
-d = 2, p = 1e-3, seed 1) of 300, 1000 and 10^4 grains (``--quick``: 300 and 1000), with
-their contact forces, or the packing files given with ``--packing FILE`` (repeatable).
+d = 2, p = 1e-3, seed 1) of 300 and 1000 grains, and the 10 x 1 supercell of the
+1000-grain one (9740 grains: a jammed configuration of 10^4 grains without 25 minutes of
+jamming on a shared machine; ``--quick`` leaves it out), with their contact forces, or
+the packing files given with ``--packing FILE`` (repeatable). A failure of one stage is
+recorded in the row (``forces_error``) and the rest still runs.
 Measured in the same run:
 
 * **forces**: ``measured_forces(packing, solver="sparse")`` (the sparse analysis of
@@ -66,7 +69,7 @@ def timed(fn):
     return out, time.perf_counter() - t0
 
 
-def run_case(source: int | str, baselines: bool) -> dict:
+def run_case(source: int | str, baselines: bool, supercell: int = 1) -> dict:
     from granstress.model.io import load_array
     from granstress.model.packings.jamming import jam
     from granstress.periodic.bloch import BLOCH_RTOL, _sparse_values, bloch_scan
@@ -76,23 +79,30 @@ def run_case(source: int | str, baselines: bool) -> dict:
     if isinstance(source, int):
         res, t_jam = timed(lambda: jam(2, source, 1e-3, seed=1))
         a = res.to_array()
+        if supercell > 1:
+            a = a.supercell(np.diag([supercell, 1]))
     else:
         a, t_jam = load_array(source), None
     d = a.dimension
     row: dict = {
-        "source": source,
+        "source": source if supercell == 1 else f"{source} x {supercell}",
         "grains": a.n_grains,
         "contacts": a.n_contacts,
         "excess_contacts": a.n_contacts - (d * (a.n_grains - 1) + 1),
         "jam_s": t_jam,
     }
-    mf, row["forces_s"] = timed(lambda: measured_forces(a, solver="sparse"))
-    row.update(
-        self_stresses=mf.self_stresses,
-        force_balance_residual=mf.residual,
-        force_outside_self_stresses=mf.outside_self_stresses,
-        prediction_unique=mf.unique,
-    )
+    from granstress.core.errors import GranstressError
+
+    try:
+        mf, row["forces_s"] = timed(lambda: measured_forces(a, solver="sparse"))
+        row.update(
+            self_stresses=mf.self_stresses,
+            force_balance_residual=mf.residual,
+            force_outside_self_stresses=mf.outside_self_stresses,
+            prediction_unique=mf.unique,
+        )
+    except GranstressError as exc:  # the sparse analysis of E(0) may refuse a cell
+        row["forces_error"] = str(exc)
     B = 2 * np.pi * np.linalg.inv(a.lattice).T
     k = np.array([0.31, 0.17, 0.23][:d]) @ B
     E = EquilibriumOperator(a).matrix(k, sparse=True)
@@ -126,17 +136,20 @@ def main() -> int:
     ap.add_argument("--packing", action="append", default=[], help="a packing file (repeatable)")
     ap.add_argument("--write", action="store_true", help="write bench/results-bloch.json")
     args = ap.parse_args()
-    sizes: list[int | str] = [300, 1000] if args.quick else [300, 1000, 10000]
+    cases: list[tuple[int | str, int]] = [(300, 1), (1000, 1)]
+    if not args.quick:
+        cases.append((1000, 10))
     if args.packing:
-        sizes = list(args.packing)
+        cases = [(f, 1) for f in args.packing]
     rows = []
-    for n in sizes:
-        row = run_case(n, baselines=True)
+    for n, sup in cases:
+        row = run_case(n, baselines=True, supercell=sup)
         rows.append(row)
         print(json.dumps(row), flush=True)
     for r in rows:
+        forces = f"{r['forces_s']:.2f} s" if "forces_s" in r else "failed"
         line = (
-            f"{r['grains']} grains: forces {r['forces_s']:.2f} s, per k {r['per_k_sparse_s']:.2f} s"
+            f"{r['grains']} grains: forces {forces}, per k {r['per_k_sparse_s']:.2f} s"
             f" (COLAMD x{r.get('colamd_over_sparse', float('nan')):.1f}"
         )
         if "dense_over_sparse" in r:

@@ -194,3 +194,30 @@ def test_bad_forces(forces, field: str) -> None:
 def test_no_forces_is_an_error() -> None:
     with pytest.raises(InputError, match="no measured forces"):
         measured_forces(disks_triangular(seed=1))
+
+
+def test_stiffness_path_agrees_with_the_basis() -> None:
+    """Without the self-stress basis: x - E^+ E x from one LU of the stiffness."""
+    rng = np.random.default_rng(13)
+    for array in (
+        disks_triangular(seed=2).supercell(np.diag([4, 3])),  # hyperstatic: auto -> stiffness
+        random_honeycomb(rng, 0.1).supercell(np.diag([3, 3])),
+    ):
+        Phi = null_space(array)
+        x = Phi @ rng.normal(size=Phi.shape[1])
+        for eps in (0.0, 1e-6, 0.3):
+            r = rng.normal(size=x.size)
+            e = r - Phi @ (Phi.T @ r)
+            xe = x + eps * np.linalg.norm(x) * e / np.linalg.norm(e)
+            mb = measured_forces(array, xe, projection="basis")
+            ms = measured_forces(array, xe, projection="stiffness")
+            assert ms.solver == "stiffness" and ms.self_stresses is None and not ms.unique
+            want = eps / np.sqrt(1 + eps**2)
+            assert mb.outside_self_stresses == pytest.approx(want, rel=1e-8, abs=1e-13)
+            assert ms.outside_self_stresses == pytest.approx(want, rel=1e-8, abs=1e-12)
+            assert ms.residual == mb.residual
+            np.testing.assert_array_equal(ms.stress, mb.stress)
+    hyper = disks_triangular(seed=2).supercell(np.diag([4, 3]))
+    assert measured_forces(hyper, null_space(hyper)[:, 0]).solver == "stiffness"
+    with pytest.raises(InputError):
+        measured_forces(hyper, null_space(hyper)[:, 0], projection="svd")

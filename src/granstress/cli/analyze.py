@@ -230,7 +230,7 @@ def forces_block(array: PeriodicArray, an: PeriodicAnalysis) -> MeasuredForces |
     given = int(np.count_nonzero(~np.isnan(f.reshape(len(f), -1)).any(axis=1)))
     if given < array.n_contacts:
         return {"complete": False, "given": given, "contacts": array.n_contacts}
-    return measured_forces(array, f, rtol=an.rtol, solver=an.solver)
+    return measured_forces(array, f, rtol=an.rtol, solver=an.solver, analysis=an)
 
 
 def _forces_dict(mf: MeasuredForces | dict, contacts: int) -> dict:

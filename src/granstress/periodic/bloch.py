@@ -382,7 +382,9 @@ def displacement_singular_values(
         return _dense_values(op.matrix(k, sparse=False), m)[:n_values]
     E = op.matrix(k, sparse=True)
     if tau is None:
-        bound = float(np.sqrt(sp.linalg.norm(E, 1) * sp.linalg.norm(E, np.inf)))
+        from scipy.sparse.linalg import norm as spnorm
+
+        bound = float(np.sqrt(spnorm(E, 1) * spnorm(E, np.inf)))
         tau = (BLOCH_RTOL * max(bound, 1.0)) ** 2
     return _sparse_values(E, n_values, tau)[:n_values]
 

@@ -46,7 +46,7 @@ import numpy as np
 from granstress.core.errors import InputError
 from granstress.core.linalg import RANK_RTOL, to_mandel
 from granstress.model.array import PeriodicArray
-from granstress.periodic.analysis import analyze
+from granstress.periodic.analysis import PeriodicAnalysis, analyze
 from granstress.periodic.equilibrium import EquilibriumOperator
 
 __all__ = ["MeasuredForces", "force_vector", "measured_forces"]
@@ -147,10 +147,11 @@ class MeasuredForces:
         ``-tr(stress) / d`` (positive for a compressed packing).
     stress_asymmetry : float
         ``|stress - stress^T| / |stress|`` (Frobenius; 0 when torques balance).
-    self_stresses : int
-        Dimension of the self-stress space.
-    local_self_stresses : int
-        Self-stresses with zero macroscopic stress (the kernel of the Love-Weber map).
+    self_stresses : int or None
+        Dimension of the self-stress space (None on the stiffness path).
+    local_self_stresses : int or None
+        Self-stresses with zero macroscopic stress (the kernel of the Love-Weber map;
+        None on the stiffness path).
     unique : bool
         Whether the self-stress carrying a given stress is unique
         (``self_stresses > 0`` and ``local_self_stresses == 0``).
@@ -164,7 +165,8 @@ class MeasuredForces:
         ``|sigma - S c| / |sigma|`` (Frobenius; S c symmetric): the part of the
         measured stress that no self-stress carries.
     solver : str
-        ``"dense"`` or ``"sparse"``: how the self-stress basis was computed.
+        ``"dense"`` or ``"sparse"``: how the self-stress basis was computed;
+        ``"stiffness"`` when the part outside was found without it.
     rtol : float
         Relative tolerance of the analysis' rank decisions.
     """
@@ -178,8 +180,8 @@ class MeasuredForces:
     stress: np.ndarray
     pressure: float
     stress_asymmetry: float
-    self_stresses: int
-    local_self_stresses: int
+    self_stresses: int | None
+    local_self_stresses: int | None
     unique: bool
     predicted: np.ndarray | None
     prediction_deviation: float | None
@@ -233,6 +235,8 @@ def measured_forces(
     forces: Sequence | np.ndarray | None = None,
     rtol: float = RANK_RTOL,
     solver: str = "auto",
+    projection: str = "auto",
+    analysis: PeriodicAnalysis | None = None,
 ) -> MeasuredForces:
     """Compare measured contact forces with the self-stresses of the array.
 
@@ -246,6 +250,19 @@ def measured_forces(
         Relative tolerance of the analysis' rank decisions.
     solver : {"auto", "dense", "sparse"}
         Passed to :func:`~granstress.periodic.analysis.analyze`.
+    projection : {"auto", "basis", "stiffness"}
+        How the part outside the self-stress space is found. ``"basis"``: with the
+        self-stress basis of the analysis (which also gives the counts and the
+        prediction). ``"stiffness"``: without it, as ``x - E^+ E x`` from one sparse
+        LU of the stiffness ``E(0) E(0)^T + tau I`` (``tau = (RANK_RTOL * b)^2``, b a
+        bound on the largest singular value; the near-null round-off this shift
+        amplifies is annihilated by ``E(0)^T``), for packings with many self-stresses;
+        the counts are then None and there is no prediction. ``"auto"``: ``"basis"``
+        when an analysis is given or when counting allows a unique prediction (at
+        most d(d+1)/2 self-stresses: ``unknowns - equations + d <= d(d+1)/2``),
+        ``"stiffness"`` otherwise (the prediction cannot be unique then).
+    analysis : PeriodicAnalysis, optional
+        An analysis of ``array`` to use instead of computing one.
 
     Returns
     -------
@@ -278,7 +295,15 @@ def measured_forces(
     rt = float(np.max(np.linalg.norm(rt_rows.reshape(-1, nt), axis=1))) if rt_rows.size else 0.0
     resid = max(rf, rt) / mean
     # projection on the self-stress space
-    an = analyze(array, rtol=rtol, solver=solver)
+    if projection not in ("auto", "basis", "stiffness"):
+        raise InputError("projection", f"must be auto, basis or stiffness, got {projection!r}")
+    D = d * (d + 1) // 2
+    if projection == "auto":
+        at_least = array.n_unknowns - array.n_equations + d  # rank <= equations - d
+        projection = "basis" if analysis is not None or at_least <= D else "stiffness"
+    if projection == "stiffness":
+        return _stiffness_result(array, x, op, mean, xn, rf, rt, resid, rtol)
+    an = analysis if analysis is not None else analyze(array, rtol=rtol, solver=solver)
     Phi = an.self_stress_basis  # (n, s), orthonormal columns
     c_proj = Phi.T @ x
     outside = float(np.linalg.norm(x - Phi @ c_proj)) / xn
@@ -324,5 +349,61 @@ def measured_forces(
         prediction_max_deviation=maxdev,
         stress_fit_residual=fit,
         solver="sparse" if getattr(an, "sparse", False) else "dense",
+        rtol=float(rtol),
+    )
+
+
+def _stress(op: EquilibriumOperator, x: np.ndarray) -> tuple[np.ndarray, float, float]:
+    sigma = np.einsum("ijn,n->ij", op.stress_map(), x)
+    snorm = float(np.linalg.norm(sigma))
+    asym = float(np.linalg.norm(sigma - sigma.T)) / snorm if snorm > 0 else 0.0
+    return sigma, asym, float(-np.trace(sigma) / op.array.dimension)
+
+
+def _stiffness_result(
+    array: PeriodicArray,
+    x: np.ndarray,
+    op: EquilibriumOperator,
+    mean: float,
+    xn: float,
+    rf: float,
+    rt: float,
+    resid: float,
+    rtol: float,
+) -> MeasuredForces:
+    """The comparison without the self-stress basis (``projection="stiffness"``)."""
+    from scipy.sparse.linalg import norm as spnorm
+
+    from granstress.periodic.bloch import _factor
+
+    E0 = op.matrix(None, sparse=True)
+    b = E0 @ x
+    bound = float(np.sqrt(spnorm(E0, 1) * spnorm(E0, np.inf)))
+    tau = (RANK_RTOL * max(bound, 1.0)) ** 2
+    H = (E0 @ E0.T).tocsc()
+    lu = _factor(H, tau)
+    y = lu.solve(b)
+    y = y + lu.solve(b - (H @ y + tau * y))  # one step of iterative refinement
+    perp = E0.T @ y  # E^+ E x: the part of x in the row space of E(0)
+    sigma, asym, pressure = _stress(op, x)
+    x.setflags(write=False)
+    return MeasuredForces(
+        forces=x,
+        mean_force=mean,
+        residual=float(resid),
+        residual_force=rf,
+        residual_torque=rt,
+        outside_self_stresses=float(np.linalg.norm(perp)) / xn,
+        stress=sigma,
+        pressure=pressure,
+        stress_asymmetry=asym,
+        self_stresses=None,
+        local_self_stresses=None,
+        unique=False,
+        predicted=None,
+        prediction_deviation=None,
+        prediction_max_deviation=None,
+        stress_fit_residual=None,
+        solver="stiffness",
         rtol=float(rtol),
     )
