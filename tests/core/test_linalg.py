@@ -144,3 +144,17 @@ def test_rank_decision_json_names():
     # a null vector that is not a true one spoils a wide gap
     bad = RankDecision("E", 3, 4, 1e-8, 0.5, 1e-16, residual=1e-6, required_gap=1e3)
     assert not bad.clear and "residual" in bad.warning()
+
+
+def test_cluster_of_small_singular_values_larger_than_the_block():
+    """Twelve genuine singular values between 1e-10 and 5e-9 (below rtol * s_max, more
+    than the first block holds) above two exact zeros: the block grows until a value
+    above the cap is seen, and the cut is the gap at the zeros."""
+    rng = np.random.default_rng(7)
+    n = 150
+    s = np.concatenate([np.logspace(0, -3, n - 14), np.logspace(np.log10(5e-9), -10, 12), [0, 0]])
+    A = designed(rng, n, s)
+    dec = sparse_subspaces(sp.csr_array(A), "A").decision
+    assert dec.rank == n - 2
+    assert dec.smallest_kept == pytest.approx(1e-10, rel=1e-2)
+    assert dec.clear

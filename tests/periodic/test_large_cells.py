@@ -265,13 +265,16 @@ def test_near_isostatic_sphere_network(d, n, removed):
     assert (de.rank, de.stress_dimension, de.class_) == (an.rank, an.stress_dimension, an.class_)
 
 
-def test_unclear_gap_gives_a_warning():
-    """A tolerance cap far above every singular value leaves no gap to rely on: the
-    decision is not clear and the analysis says so in its warnings."""
-    arr = disordered("triangular", [6, 7], 0.1, 0)
-    an = PeriodicAnalysis(arr, rtol=10.0, solver="sparse").compute()
-    assert not an.rank_decisions[0].clear
-    assert an.warnings and "not clear" in an.warnings[0]
+def test_unclear_decision_gives_a_warning():
+    """The regular honeycomb (DL) with its intracell contact moved by 1e-9: one
+    singular value of E(0) is about 1e-10, genuine but closer to round-off than to the
+    rest. The widest gap puts it among the null values, whose residual check then fails:
+    the decision is not clear and the analysis says so in its warnings."""
+    arr = generate("honeycomb", c=[1e-9, 0.0]).supercell(np.diag([6, 7]))
+    an = PeriodicAnalysis(arr, solver="sparse").compute()
+    dec = an.rank_decisions[0]
+    assert not dec.clear and dec.residual > NULL_RESIDUAL_RTOL
+    assert an.warnings and "not clear" in an.warnings[0] and "residual" in an.warnings[0]
     assert an.to_dict()["warnings"] == an.warnings
-    ok = PeriodicAnalysis(arr, solver="sparse").compute()
+    ok = PeriodicAnalysis(disordered("triangular", [6, 7], 0.1, 0), solver="sparse").compute()
     assert "warnings" not in ok.to_dict()

@@ -452,7 +452,9 @@ def _gap_cut(values: np.ndarray, cap: float, kmin: int, floor: float) -> int:
         if k > 0 and values[k - 1] > cap and k > kmin:
             break
         below = floor if k == 0 else max(values[k - 1], floor)
-        above = values[k] if k < t else np.inf
+        # past the last value only the cap is known to lie above (the caller makes sure
+        # a value above the cap is among the values when it can)
+        above = values[k] if k < t else cap
         ratio = above / below
         if ratio > best:
             best_k, best = k, ratio
@@ -481,6 +483,18 @@ def _square_null(F, lu, cap: float, floor: float, kmin: int, k0: int, max_k: int
     """
     N = F.shape[0]
     q = min(kmin + k0, N)
+    while True:
+        out = _square_null_block(F, lu, cap, floor, kmin, q, max_k, rng)
+        if out is not None:
+            return out
+        q = min(2 * q, max_k)
+
+
+def _square_null_block(F, lu, cap: float, floor: float, kmin: int, q: int, max_k: int, rng):
+    """``_square_null`` with a first block of q columns; None when every Ritz value
+    found lies below ``cap`` (a cluster of small singular values larger than the block)
+    and the block can still grow."""
+    N = F.shape[0]
     while True:
         X = rng.standard_normal((N, q))
         Y = _orthonormal(lu.solve(X, trans="T"))
@@ -514,6 +528,8 @@ def _square_null(F, lu, cap: float, floor: float, kmin: int, k0: int, max_k: int
     vecs = np.hstack([Nr, Z])
     order = np.argsort(vals, kind="stable")
     vals, vecs = vals[order], vecs[:, order]
+    if (len(vals) == 0 or vals[-1] <= cap) and q < max_k:
+        return None
     k = _gap_cut(vals, cap, kmin, floor)
     right = _orthonormal(vecs[:, :k])
     # left null vectors: as many as right ones (F is square)
