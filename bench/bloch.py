@@ -25,8 +25,13 @@ the sparse path some 30 times slower (measured: 3.6 s against 0.1 s for one wave
 of a 288-grain packing under a load of 12 on 2 cores). The dense baseline then runs on
 one thread too.
 
-Options: ``--quick`` (300 and 1000 grains), ``--packing FILE``, ``--write`` (results to
-``bench/results-bloch.json``; without it nothing is written).
+``--survey`` instead runs the physics survey of ``docs/forces.md``: 64-disk harmonic
+packings, seeds 0-7 at p = 1e-2, 1e-3, 1e-4, 1e-5, each with its excess contacts,
+measured-forces check and an 8 x 8 Bloch scan (first-order tiling rigidity against the
+counting ``Nc >= 2N``), one JSON row per packing and a summary per pressure.
+
+Options: ``--quick`` (300 and 1000 grains), ``--survey``, ``--packing FILE``,
+``--write`` (results to ``bench/results-bloch.json``; without it nothing is written).
 """
 
 from __future__ import annotations
@@ -130,12 +135,61 @@ def run_case(source: int | str, baselines: bool, supercell: int = 1) -> dict:
     return row
 
 
+def survey() -> list[dict]:
+    """Tiling rigidity and measured forces of small jammed packings over pressures."""
+    from granstress.model.packings.jamming import jam
+    from granstress.periodic.analysis import analyze
+    from granstress.periodic.bloch import bloch_scan
+    from granstress.periodic.forces import measured_forces
+
+    rows = []
+    for p in (1e-2, 1e-3, 1e-4, 1e-5):
+        for seed in range(8):
+            a = jam(2, 64, p, seed=seed).to_array()
+            an = analyze(a)
+            mf = measured_forces(a, analysis=an)
+            s = bloch_scan(a, 8)
+            row = {
+                "pressure": p,
+                "seed": seed,
+                "grains": a.n_grains,
+                "excess_contacts": a.n_contacts - (2 * (a.n_grains - 1) + 1),
+                "zero_modes_beyond_translations": an.zero_modes - 2,
+                "prediction_unique": mf.unique,
+                "prediction_deviation": mf.prediction_deviation,
+                "force_balance_residual": mf.residual,
+                "counting_zero_modes": s.counting_zero_modes,
+                "flagged_beyond_counting": len(s.beyond_counting),
+                "rigid_tiling": s.rigid_tiling,
+                "min_beyond_counting": s.min_beyond_counting,
+                "tolerance": s.tolerance,
+            }
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    for p in sorted({r["pressure"] for r in rows}, reverse=True):
+        rs = [r for r in rows if r["pressure"] == p]
+        rigid = sum(r["rigid_tiling"] for r in rs)
+        by_count = sum(r["excess_contacts"] >= 1 for r in rs)
+        beyond = sum(r["flagged_beyond_counting"] > 0 for r in rs)
+        devs = [r["prediction_deviation"] for r in rs if r["prediction_deviation"] is not None]
+        print(
+            f"p = {p:g}: rigid tilings {rigid}/{len(rs)} (Nc >= 2N: {by_count}), modes beyond "
+            f"counting in {beyond}, unique predictions {len(devs)}, largest deviation "
+            f"{max(devs) if devs else float('nan'):.1e}"
+        )
+    return rows
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="300 and 1000 grains")
     ap.add_argument("--packing", action="append", default=[], help="a packing file (repeatable)")
     ap.add_argument("--write", action="store_true", help="write bench/results-bloch.json")
+    ap.add_argument("--survey", action="store_true", help="the tiling-rigidity survey")
     args = ap.parse_args()
+    if args.survey:
+        survey()
+        return 0
     cases: list[tuple[int | str, int]] = [(300, 1), (1000, 1)]
     if not args.quick:
         cases.append((1000, 10))
