@@ -276,6 +276,10 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def _e(v: float | None) -> str:
+    return "none" if v is None else f"{v:.2e}"
+
+
 def robustness(sizes: tuple[int, ...], seeds: int, timeout: float) -> list[dict]:
     """The rank decision over realisations and sizes of the disordered triangular cell
     (unknowns = equations, so generically exactly 2 self-stresses, class GL): class,
@@ -291,8 +295,8 @@ def robustness(sizes: tuple[int, ...], seeds: int, timeout: float) -> list[dict]
             r.pop("law", None)
             rows.append(r)
             msg = r.get("error") or (
-                f"{r['class']}, kept {r['smallest_kept']:.2e}, dropped "
-                f"{r['largest_dropped']:.2e}, old tolerance {r['old_tolerance']:.2e}, "
+                f"{r['class']}, kept {_e(r['smallest_kept'])}, dropped "
+                f"{_e(r['largest_dropped'])}, old tolerance {r['old_tolerance']:.2e}, "
                 f"{r['cpu_s']:.1f} s CPU"
             )
             print(f"  {r['cell']:40s} {msg}", file=sys.stderr, flush=True)
@@ -309,11 +313,12 @@ def robustness_table(rows: list[dict]) -> str:
         if "error" in r:
             out.append(f"| {r['cell']} | | ({r['error']}) |" + " |" * 7)
             continue
-        old = "DL" if r["smallest_kept"] <= r["old_tolerance"] else r["class"]
+        kept = r["smallest_kept"]
+        old = "DL" if kept is not None and kept <= r["old_tolerance"] else r["class"]
         out.append(
             f"| {r['cell']} | {r['grains']:,} | {r['class']} | {r['self_stresses']} | "
-            f"{r['smallest_kept']:.2e} | {r['largest_dropped']:.1e} | "
-            f"{r['gap_ratio']:.1e} | {r['residual']:.1e} | {r['old_tolerance']:.2e} | {old} |"
+            f"{_e(kept)} | {_e(r['largest_dropped'])} | {_e(r['gap_ratio'])} | "
+            f"{r['residual']:.1e} | {r['old_tolerance']:.2e} | {old} |"
         )
     return "\n".join(out)
 
