@@ -557,3 +557,23 @@ def test_bloch_option_errors(
     assert (rc, out) == (2, "")
     assert len(err.strip().splitlines()) == 1 and message in err
     assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_analysis_warnings_reach_stderr_and_the_summary(tmp_path, capsys):
+    """An unclear sparse rank decision (honeycomb with its intracell contact moved by
+    1e-9) is said on stderr and in the summary, and the JSON carries it."""
+    import numpy as np
+
+    from granstress.model.generators import generate
+    from granstress.model.io import dumps_array
+
+    arr = generate("honeycomb", c=[1e-9, 0.0]).supercell(np.diag([6, 7]))
+    f = tmp_path / "hc.json"
+    f.write_text(dumps_array(arr))
+    assert main(["analyze", str(f), "--solver", "sparse", "--no-progress"]) == 0
+    out, err = capsys.readouterr()
+    assert "granstress: warning:" in err and "not clear" in err
+    assert "warning:" in out and "not clear" in out
+    assert main(["analyze", str(f), "--solver", "sparse", "--json", "--no-progress"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["warnings"] and "not clear" in doc["warnings"][0]

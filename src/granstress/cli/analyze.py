@@ -125,8 +125,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--solver",
         choices=("auto", "dense", "sparse"),
         default="auto",
-        help="null spaces of E(0): dense SVD, or sparse Lanczos for large cells "
-        "(default auto: sparse above 2000 unknowns)",
+        help="null spaces of E(0): dense SVD, or one sparse LU with block inverse iteration "
+        "for large cells (default auto: sparse above 2000 unknowns when E(0) is near square)",
     )
     p.add_argument(
         "--bloch-scan",
@@ -205,6 +205,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if plot_to is not None and scan is not None:
         save_bloch_plot(scan, plot_to)
+    for w in an.warnings:
+        print(f"granstress: warning: {w}", file=sys.stderr)
     sys.stdout.write(text)
     sys.stdout.flush()
     return 0
@@ -698,6 +700,8 @@ def summary(
                     style="yellow",
                 )
             )
+    for w in getattr(an, "warnings", ()) or ():
+        parts.append(Text(f"  warning: {w}", style="yellow"))
     if forces is not None:
         parts += _forces_section(forces)
     if bloch is not None:
