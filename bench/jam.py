@@ -71,11 +71,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="10^3 disks only")
     ap.add_argument("--sizes", type=int, nargs="*", help="2D harmonic cases of these sizes")
+    ap.add_argument("--small", action="store_true", help="the 10^3 cases (2D and 3D) only")
     ap.add_argument("--engines", nargs="*", choices=("numpy", "lammps"), help="only these")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", metavar="FILE", help="write the numbers as JSON here")
     args = ap.parse_args(argv)
-    cases = CASES[:1] if args.quick else CASES
+    cases = CASES[:1] if args.quick else CASES[:2] if args.small else CASES
     if args.sizes:
         cases = tuple((2, n, 1e-4, "harmonic", ("numpy", "lammps")) for n in args.sizes)
     rows = []
