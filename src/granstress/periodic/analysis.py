@@ -47,6 +47,7 @@ from granstress.core.linalg import (
     to_mandel,
 )
 from granstress.model.array import PeriodicArray
+from granstress.model.scale import normalise
 from granstress.periodic.characteristics import (
     Characteristics2D,
     characteristic_form,
@@ -95,11 +96,21 @@ class PeriodicAnalysis:
     ) -> None:
         if solver not in ("auto", "dense", "sparse"):
             raise AnalysisError(f"solver must be auto, dense or sparse, got {solver!r}")
-        self.array = array
+        # Statics is scale-invariant: an array far from unit size (beyond 2**16 either
+        # way, e.g. one written in metres at 1e160) is analysed in units of its own
+        # scale, exactly (a power of two), so that no product over- or underflows.
+        # ``array`` is then the normalised array and ``length_unit`` its unit.
+        norm = normalise(array, field="array")
+        #: The array as given.
+        self.input_array = array
+        #: Length unit of :attr:`array` in the units of :attr:`input_array` (1.0 for
+        #: arrays within 2**16 of unit size, which are analysed as given).
+        self.length_unit = norm.scale
+        self.array = norm.array
         self.rtol = rtol
         self.solver = solver
         self.progress = progress
-        self.operator = EquilibriumOperator(array)
+        self.operator = EquilibriumOperator(self.array)
         self._done = False
 
     #: Column ordering of the sparse LU: ``"dissection"`` (geometric nested dissection
