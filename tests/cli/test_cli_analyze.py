@@ -577,3 +577,24 @@ def test_analysis_warnings_reach_stderr_and_the_summary(tmp_path, capsys):
     assert main(["analyze", str(f), "--solver", "sparse", "--json", "--no-progress"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["warnings"] and "not clear" in doc["warnings"][0]
+
+
+def test_an_array_scaled_by_1e160_is_analysed_like_the_original(tmp_path, capsys):
+    from granstress.model.generators import generate
+    from granstress.model.io import dumps_array
+
+    a = generate("triangular", seed=2)
+    for name, arr in (("one.json", a), ("big.json", a.transformed(scale=1e160))):
+        (tmp_path / name).write_text(dumps_array(arr))
+    docs = []
+    for name in ("one.json", "big.json"):
+        assert main(["analyze", str(tmp_path / name), "--json"]) == 0
+        out, err = capsys.readouterr()
+        assert "Warning" not in err and "warning" not in err
+        docs.append(json.loads(out))
+    one, big = docs
+    for key in ("class", "self_stresses", "zero_modes", "stress_dimension"):
+        assert one[key] == big[key], key
+    np.testing.assert_allclose(
+        np.abs(big["constitutive_equations"]), np.abs(one["constitutive_equations"]), atol=1e-9
+    )
