@@ -93,28 +93,12 @@ def lanczos_subspaces(A, what: str, rtol: float = 1e-8, k0: int = 8, max_k=None,
 
 # ------------------------------------------------------------------------ cells
 def disordered(name: str, diag: list[int], amplitude: float, seed: int):
-    """Supercell of ``name`` with every grain and contact moved independently; the
-    amplitude is per grain in units of the primitive cell's length scale."""
-    from granstress.model.array import PeriodicArray
-    from granstress.model.generators import generate
+    """Supercell ``diag`` of the regular array ``name`` with every grain and contact moved
+    independently (:func:`granstress.model.generators.disordered_supercell`: the amplitude
+    is per grain, in units of the primitive cell's length scale)."""
+    from granstress.model.generators import disordered_supercell, generate
 
-    base = generate(name)
-    ell = base.length_scale
-    sc = base.supercell(np.diag(diag))
-    rng = np.random.default_rng(seed)
-    d = sc.dimension
-    centers = sc.centers + amplitude * ell * rng.uniform(-1, 1, size=sc.centers.shape)
-    g, h = sc.between[:, 0], sc.between[:, 1]
-    branch = centers[h] + sc.translations - centers[g]
-    sph = sc.is_sphere[g] & sc.is_sphere[h] & ~sc.friction
-    points = sc.points + amplitude * ell * rng.uniform(-1, 1, size=sc.points.shape)
-    normals = sc.normals + amplitude * rng.normal(size=sc.normals.shape) / np.sqrt(d)
-    points[sph] = centers[g[sph]] + 0.5 * branch[sph]
-    normals[sph] = branch[sph]
-    return PeriodicArray(
-        sc.lattice, sc.names, centers, sc.between, sc.offsets, points, normals,
-        sc.friction, f"{name} {diag} disordered {amplitude}",
-    )  # fmt: skip
+    return disordered_supercell(generate(name), diag, amplitude, seed)
 
 
 def cubic_network(n: int, seed: int):
