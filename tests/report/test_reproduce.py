@@ -267,3 +267,16 @@ def test_subspace_distance():
     assert subspace_distance(a, a[:1]) == 1.0
     c = np.array([[1.0, 0.0, 1e-3]])
     assert abs(subspace_distance(a[:1], c) - 1e-3) < 1e-8
+
+
+def test_full_and_quick_exclude_each_other_and_full_reaches_the_disorder_study(capsys):
+    from granstress.cli import main
+    from granstress.report.core import Settings
+    from granstress.report.sections.disorder import SIZES, size_of
+
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--quick", "--full", "--out", "x"])
+    assert exc.value.code == 2 and "not allowed with" in capsys.readouterr().err
+    assert size_of(Settings(full=True)) == "full" and size_of(Settings()) == "default"
+    assert size_of(Settings(quick=True, full=True)) == "quick"
+    assert max(SIZES["full"].sizes_2d) > max(SIZES["default"].sizes_2d)

@@ -42,7 +42,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "empty, replaced if it holds a previous report and nothing else, refused otherwise "
         "(also '', '.', '/', the home folder and folders holding the current one)",
     )
-    p.add_argument("--quick", action="store_true", help="smaller ensembles and slabs (under 30 s)")
+    size = p.add_mutually_exclusive_group()
+    size.add_argument(
+        "--quick", action="store_true", help="smaller ensembles and slabs (under 30 s)"
+    )
+    size.add_argument(
+        "--full",
+        action="store_true",
+        help="the full disorder study (cells to about 10^4 grains; an hour or more)",
+    )
     p.add_argument(
         "--seed", type=_seed, default=2024, metavar="S", help="base random seed (default 2024)"
     )
@@ -54,7 +62,13 @@ def run(args: argparse.Namespace) -> int:
     """Run the command; returns the exit code."""
     from granstress.report import build_report
 
-    result = build_report(args.out, quick=args.quick, seed=args.seed, progress=not args.no_progress)
+    result = build_report(
+        args.out,
+        quick=args.quick,
+        full=args.full,
+        seed=args.seed,
+        progress=not args.no_progress,
+    )
     n_fail = sum(not s.passed for s in result.sections)
     if n_fail:
         print(

@@ -308,10 +308,14 @@ class Settings:
         Smaller ensembles and slabs.
     seed : int
         Base seed of every random ensemble.
+    full : bool
+        The full size of the studies that have one (the disorder study: cells to about
+        10^4 grains, an hour or more on two cores); the other sections run their default.
     """
 
     quick: bool = False
     seed: int = 2024
+    full: bool = False
 
     def n(self, quick: int, full: int) -> int:
         """``quick`` or ``full`` depending on the run."""

@@ -316,6 +316,7 @@ def write_report(folder: Path, sections: list[Section], info: RunInfo) -> None:
 def build_report(
     out: str | os.PathLike[str],
     quick: bool = False,
+    full: bool = False,
     seed: int = 2024,
     progress: bool = True,
     specs: Sequence[SectionSpec] | None = None,
@@ -328,6 +329,8 @@ def build_report(
         Destination folder (replaced if it holds a previous report).
     quick : bool
         Smaller ensembles and slabs (well under 30 s).
+    full : bool
+        The full size of the disorder study (see :class:`Settings`).
     seed : int
         Base seed of every random ensemble (non-negative).
     progress : bool
@@ -352,7 +355,7 @@ def build_report(
         specs = registry.SECTIONS
     out = check_destination_path(out)
     _check_destination(out)
-    settings = Settings(quick=quick, seed=seed)
+    settings = Settings(quick=quick, seed=seed, full=full)
     t0 = time.perf_counter()
     created: list[Path] = []
     tmp: Path | None = None

@@ -98,8 +98,10 @@ SIZES: dict[str, StudySize] = {
 
 
 def size_of(st: Settings) -> str:
-    """``"quick"`` or ``"default"``, from the settings."""
-    return "quick" if st.quick else "default"
+    """``"quick"``, ``"default"`` or ``"full"``, from the settings."""
+    if st.quick:
+        return "quick"
+    return "full" if st.full else "default"
 
 
 # ------------------------------------------------------------------ science
