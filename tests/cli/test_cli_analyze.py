@@ -598,3 +598,13 @@ def test_an_array_scaled_by_1e160_is_analysed_like_the_original(tmp_path, capsys
     np.testing.assert_allclose(
         np.abs(big["constitutive_equations"]), np.abs(one["constitutive_equations"]), atol=1e-9
     )
+
+
+def test_every_command_of_the_table_is_registered_under_its_name():
+    import argparse
+
+    from granstress.cli import COMMANDS, build_parser
+
+    parser = build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    assert list(action.choices) == [name for name, _ in COMMANDS]

@@ -98,13 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"granstress {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     for _command, module in COMMANDS:
-        try:
-            mod = importlib.import_module(f".{module}", __name__)
-        except ModuleNotFoundError as exc:  # a command module not in this build
-            if exc.name == f"{__name__}.{module}":
-                continue
-            raise
-        mod.register(sub)
+        importlib.import_module(f".{module}", __name__).register(sub)
     return p
 
 
