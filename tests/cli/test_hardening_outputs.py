@@ -6,30 +6,16 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from clitools import ENV, granstress_command
 from slabcases import triangular
 
 from granstress.cli import main
 from granstress.cli.output import Outputs, check_output_path, safe_text, write_stdout
 from granstress.core.errors import InputError
 from granstress.model.io import dumps_array
-
-ENV = {**os.environ, "COLUMNS": "100"}
-
-
-def granstress_command() -> list[str]:
-    script = Path(sys.executable).with_name("granstress")
-    return [str(script)] if script.is_file() else [sys.executable, "-m", "granstress"]
-
-
-@pytest.fixture
-def tri_file(tmp_path) -> Path:
-    path = tmp_path / "tri.json"
-    path.write_text(dumps_array(triangular()))
-    return path
 
 
 def _one_line_error(err: str, start: str) -> None:

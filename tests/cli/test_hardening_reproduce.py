@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from clitools import granstress_command
 
 import granstress.report.runner as runner
 import granstress.report.sections as registry
@@ -19,12 +20,6 @@ from granstress.cli import main
 from granstress.report.core import Check, Section, SectionSpec, Settings
 
 ENV = {**os.environ, "PYTHONWARNINGS": "", "COLUMNS": "100"}
-
-
-def granstress_command() -> list[str]:
-    """The console script next to the interpreter (the installed entry point)."""
-    script = Path(sys.executable).with_name("granstress")
-    return [str(script)] if script.is_file() else [sys.executable, "-m", "granstress"]
 
 
 def _ok(sec: Section, st: Settings) -> None:

@@ -3,15 +3,14 @@ the available memory, progress on slow runs, and huge numbers as one-line errors
 
 from __future__ import annotations
 
-import os
 import re
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
+from clitools import ENV, granstress_command
 from slabcases import triangular
 
 import granstress.cli.modes as modes_cli
@@ -27,20 +26,6 @@ from granstress.core.resources import (
 from granstress.model.generators import generate
 from granstress.model.io import dumps_array
 from granstress.transmission.facade import estimate_respond
-
-ENV = {**os.environ, "COLUMNS": "100"}
-
-
-def granstress_command() -> list[str]:
-    script = Path(sys.executable).with_name("granstress")
-    return [str(script)] if script.is_file() else [sys.executable, "-m", "granstress"]
-
-
-@pytest.fixture
-def tri_file(tmp_path) -> Path:
-    path = tmp_path / "tri.json"
-    path.write_text(dumps_array(triangular()))
-    return path
 
 
 @pytest.fixture
