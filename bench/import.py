@@ -5,7 +5,7 @@ triclinic box (a jittered lattice of polydisperse spheres or disks in the
 rhombohedral / rhombic cell of fcc / triangular, so that every grain touches about
 five to eight others; seeded), then imported stage by stage:
 
-* ``read``: :func:`granstress.model.packings.reader.load_packing` (text parsing);
+* ``read``: :func:`granstress.model.packings.importing.load_packing` (text parsing);
 * ``search``: :func:`granstress.model.packings.spheres.find_contacts` (ghost images
   and a k-d tree, exact in the triclinic cell);
 * ``sphere_packing``: the whole of
@@ -39,7 +39,7 @@ sys.path.insert(0, str(HERE.parent / "src"))
 
 from granstress.model.io import dumps_array  # noqa: E402
 from granstress.model.packings.export import lammps_box  # noqa: E402
-from granstress.model.packings.reader import load_packing  # noqa: E402
+from granstress.model.packings.importing import load_packing  # noqa: E402
 from granstress.model.packings.spheres import find_contacts, sphere_packing  # noqa: E402
 
 

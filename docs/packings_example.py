@@ -83,7 +83,7 @@ def draw_network(array_file: Path, dump: Path, png: Path) -> None:
     from matplotlib.patches import Circle, Polygon
 
     from granstress.model.io import load_array
-    from granstress.model.packings.reader import load_packing
+    from granstress.model.packings.importing import load_packing
 
     arr = load_array(array_file)
     raw = load_packing(dump)
@@ -133,7 +133,7 @@ def draw_network(array_file: Path, dump: Path, png: Path) -> None:
 
 def scaling(folder: Path) -> None:
     """Excess coordination against pressure over 20 LAMMPS packings, with the fit."""
-    from granstress.model.packings.reader import import_packing
+    from granstress.model.packings.importing import import_packing
 
     rows = []
     for phi in (0.85, 0.86, 0.88, 0.90, 0.93):

@@ -11,7 +11,7 @@ from packingfiles import fcc_crystal, jammed_disks, run_lammps
 
 from granstress.cli import main
 from granstress.model.io import load_array
-from granstress.model.packings.reader import import_packing
+from granstress.model.packings.importing import import_packing
 
 
 def network(array) -> set[tuple]:

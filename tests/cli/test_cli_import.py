@@ -12,7 +12,7 @@ from packingfiles import fcc_crystal, hex_crystal, jammed_disks, run_lammps
 import granstress.cli.importer as importer
 from granstress.cli import main
 from granstress.model.io import load_array
-from granstress.model.packings.reader import import_packing
+from granstress.model.packings.importing import import_packing
 
 SQ2 = float(np.sqrt(2.0))
 

@@ -16,7 +16,7 @@ from slabcases import triangular
 import granstress.cli.modes as modes_cli
 from granstress.cli import main
 from granstress.core.errors import InputError
-from granstress.core.resources import (
+from granstress.core.estimates import (
     Estimate,
     available_memory,
     check_fits,
@@ -25,7 +25,7 @@ from granstress.core.resources import (
 )
 from granstress.model.generators import generate
 from granstress.model.io import dumps_array
-from granstress.transmission.facade import estimate_respond
+from granstress.transmission.pointload import estimate_respond
 
 
 @pytest.fixture
@@ -164,7 +164,7 @@ def test_slow_runs_say_so_at_once_and_stop_on_sigterm(tmp_path, tri_file, argv, 
 
 
 def test_respond_progress_can_be_turned_off(capsys, tri_file, monkeypatch):
-    monkeypatch.setattr("granstress.core.resources.PROGRESS_AFTER", 0.0)
+    monkeypatch.setattr("granstress.core.estimates.PROGRESS_AFTER", 0.0)
     assert main(["respond", str(tri_file), "--width", "20", "--depth", "8", "--json"]) == 0
     err = capsys.readouterr().err
     assert "granstress respond: a 20 x 8 slab (480 unknowns):" in err and "estimated" in err

@@ -13,7 +13,7 @@ from granstress.cli import main
 from granstress.model.array import PeriodicArray
 from granstress.model.io import dumps_array
 from granstress.transmission import respond
-from granstress.transmission.results import TENSION_RTOL
+from granstress.transmission.slabresponse import TENSION_RTOL
 
 #: The keys ``respond --json`` wrote before the tension report (all still there).
 OLD_KEYS = {

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from slabcases import triangular
 
-from granstress.transmission.results import CutProfile, TransmittedProfile
 from granstress.transmission.slab import build_slab
+from granstress.transmission.slabresponse import CutProfile, TransmittedProfile
 from granstress.transmission.solvers import solve
 
 

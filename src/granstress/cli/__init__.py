@@ -210,7 +210,7 @@ def _start_watchdog():
     code. Returns the function that stops it."""
     import threading
 
-    from granstress.core.resources import remove_temporaries
+    from granstress.core.estimates import remove_temporaries
 
     if threading.current_thread() is not threading.main_thread():
         return lambda: None

@@ -1,7 +1,7 @@
 """``granstress import FILE -o OUT.json [--json] [options]``: a real packing as an array.
 
 Reads a LAMMPS text dump, a LAMMPS data file (``atom_style sphere``), a HOOMD GSD
-file or a plain table (:mod:`granstress.model.packings.reader`), finds the contacts
+file or a plain table (:mod:`granstress.model.packings.importing`), finds the contacts
 (or reads them, with their forces, from a LAMMPS ``dump local`` file), removes the
 rattlers and writes the array (the contract's JSON, with ``radius``,
 ``source_id`` and ``force``). ``--json`` prints the counts; with measured forces it
@@ -25,7 +25,7 @@ from granstress.core.linalg import RANK_RTOL, subspaces
 from granstress.core.serialize import dumps
 from granstress.model.array import PeriodicArray
 from granstress.model.io import dumps_array, write_array
-from granstress.model.packings.reader import FORMATS, import_packing
+from granstress.model.packings.importing import FORMATS, import_packing
 from granstress.periodic.equilibrium import EquilibriumOperator
 
 __all__ = ["force_outside_self_stresses", "measured_unknowns", "register", "run"]

@@ -36,7 +36,7 @@ from granstress.cli.output import (
     write_stdout,
 )
 from granstress.core.errors import AnalysisError, InputError
-from granstress.core.resources import Estimate, check_fits, format_seconds
+from granstress.core.estimates import Estimate, check_fits, format_seconds
 from granstress.core.serialize import dumps
 from granstress.model.array import PeriodicArray
 from granstress.model.io import load_array

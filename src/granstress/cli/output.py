@@ -25,7 +25,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from granstress.core.errors import GranstressError, InputError
-from granstress.core.resources import TEMPORARY_LOCK, register_temporary, release_temporary
+from granstress.core.estimates import TEMPORARY_LOCK, register_temporary, release_temporary
 
 __all__ = [
     "FIGURE_SUFFIXES",

@@ -39,13 +39,13 @@ from granstress.cli.output import (
     write_stdout,
 )
 from granstress.core.errors import GranstressError, InputError, SingularSystemError
-from granstress.core.resources import Estimate, check_fits, format_seconds
+from granstress.core.estimates import Estimate, check_fits, format_seconds
 from granstress.core.serialize import dumps
 from granstress.model.array import PeriodicArray
 from granstress.model.io import load_array
 from granstress.plot.network import plot_network
 from granstress.transmission import Response, SlabResponse, StreamResponse, respond
-from granstress.transmission.facade import LOADS, estimate_respond
+from granstress.transmission.pointload import LOADS, estimate_respond
 from granstress.transmission.solvers import METHODS
 
 #: Suffixes of ``--vtk`` (XML unstructured grid or legacy VTK).

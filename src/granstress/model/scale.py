@@ -34,7 +34,7 @@ __all__ = ["MAX_LENGTH_RATIO", "UNIT_RANGE", "Normalised", "length_unit", "norma
 #: Arrays whose largest lattice-vector component lies within a factor UNIT_RANGE of
 #: one are used as they are (their numerics are safe, and their results keep the
 #: array's own units everywhere, figures included); others are normalised. The
-#: transmission facade treats loads the same way.
+#: transmission point-load pipeline treats loads the same way.
 UNIT_RANGE = 2.0**16
 
 #: Largest accepted distance of a grain centre or contact point from the origin, in

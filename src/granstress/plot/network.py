@@ -10,7 +10,7 @@ import numpy as np
 
 from granstress.core.errors import InputError
 from granstress.transmission.rays import Ray, dot_last, wrap_lateral
-from granstress.transmission.results import SlabResponse
+from granstress.transmission.slabresponse import SlabResponse
 
 __all__ = ["plot_network"]
 

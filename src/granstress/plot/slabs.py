@@ -19,7 +19,7 @@ from granstress.plot.modes import plot_modes
 from granstress.plot.network import plot_network
 from granstress.transmission.dispersion import Dispersion
 from granstress.transmission.rays import Ray, wrap_lateral
-from granstress.transmission.results import SlabResponse
+from granstress.transmission.slabresponse import SlabResponse
 
 __all__ = ["plot_dispersion_panels", "plot_profiles", "plot_slab_network"]
 

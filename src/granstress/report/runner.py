@@ -35,7 +35,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from granstress.core.errors import GranstressError, InputError
-from granstress.core.resources import TEMPORARY_LOCK, register_temporary, release_temporary
+from granstress.core.estimates import TEMPORARY_LOCK, register_temporary, release_temporary
 from granstress.report import sections as registry
 from granstress.report.core import (
     GENERATOR_TAG,

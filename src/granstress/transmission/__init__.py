@@ -2,15 +2,15 @@
 continuum point-load solution and the dispersion along the depth.
 
 Modules, each importing only the ones before it: :mod:`.loads` -> :mod:`.slab` ->
-:mod:`.dispersion` -> :mod:`.continuum` -> :mod:`.rays` -> :mod:`.results` ->
-:mod:`.solvers` (one module per backend) -> :mod:`.stability` -> :mod:`.facade`.
+:mod:`.dispersion` -> :mod:`.continuum` -> :mod:`.rays` -> :mod:`.slabresponse` ->
+:mod:`.solvers` (one module per backend) -> :mod:`.stability` -> :mod:`.pointload`.
 """
 
-from granstress.transmission.facade import Law, Response, respond
 from granstress.transmission.loads import Load, PointForce, UniformForce
+from granstress.transmission.pointload import Law, Response, respond
 from granstress.transmission.rays import Ray, RayMeasurement
-from granstress.transmission.results import CutProfile, SlabResponse, StreamResponse
 from granstress.transmission.slab import Slab, build_slab
+from granstress.transmission.slabresponse import CutProfile, SlabResponse, StreamResponse
 from granstress.transmission.solvers import solve, stream
 from granstress.transmission.stability import LayerChoice, stable_layer
 

@@ -11,7 +11,7 @@ import pytest
 
 from granstress.core.errors import InputError
 from granstress.model.packings.gsd import box_vectors, read_gsd
-from granstress.model.packings.reader import detect_format, import_packing
+from granstress.model.packings.importing import detect_format, import_packing
 
 
 def write_gsd(path: Path, frames: list[tuple[np.ndarray, np.ndarray, list, int]]) -> None:

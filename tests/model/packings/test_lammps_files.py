@@ -11,8 +11,8 @@ import pytest
 from packingfiles import fcc_crystal, hex_crystal, jammed_disks, run_lammps
 
 from granstress.core.errors import InputError
+from granstress.model.packings.importing import detect_format, import_packing, load_packing
 from granstress.model.packings.lammps import box_from_bounds, read_data, read_dump, read_dump_local
-from granstress.model.packings.reader import detect_format, import_packing, load_packing
 from granstress.model.packings.spheres import find_contacts
 
 SQ2 = float(np.sqrt(2.0))

@@ -40,8 +40,8 @@ from granstress.report.core import (
 from granstress.transmission import continuum, dispersion
 from granstress.transmission.dispersion import Dispersion
 from granstress.transmission.rays import Ray
-from granstress.transmission.results import SlabResponse
 from granstress.transmission.slab import build_slab
+from granstress.transmission.slabresponse import SlabResponse
 from granstress.transmission.solvers import solve
 from granstress.transmission.stability import stable_layer
 
@@ -62,7 +62,7 @@ REQUIRES: tuple[str, ...] = (
     "model.generators",
     "transmission.slab",
     "transmission.solvers",
-    "transmission.results",
+    "transmission.slabresponse",
     "transmission.continuum",
     "transmission.dispersion",
     "transmission.stability",

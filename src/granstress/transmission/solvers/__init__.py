@@ -2,7 +2,7 @@
 :mod:`granstress.transmission.slab`).
 
 One entry point, :func:`solve`, dispatches on ``method`` to one module per backend,
-all returning the same :class:`~granstress.transmission.results.SlabResponse`:
+all returning the same :class:`~granstress.transmission.slabresponse.SlabResponse`:
 
 ``"fft"`` (periodic sides, the default there)
     :mod:`.fourier`: one small system per wavenumber, swept down the layers.
@@ -24,8 +24,8 @@ import numpy as np
 
 from granstress.core.errors import InputError
 from granstress.transmission.loads import Load
-from granstress.transmission.results import SlabResponse, StreamResponse
 from granstress.transmission.slab import Slab
+from granstress.transmission.slabresponse import SlabResponse, StreamResponse
 from granstress.transmission.solvers.common import (
     MAX_AMPLIFICATION,
     METHODS,

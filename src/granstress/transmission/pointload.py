@@ -14,7 +14,7 @@ by the array's own scale and the load by its own size (both powers of two, so ex
 :mod:`granstress.model.scale`), solves, and turns the results back: lengths in the
 JSON are in the array's units, forces in the load's. A solution whose forces still
 overflow float64 is refused, never reported as a success. Every response reports its
-contacts in tension (:class:`~granstress.transmission.results.TensionSummary`) and
+contacts in tension (:class:`~granstress.transmission.slabresponse.TensionSummary`) and
 warns when a cohesionless packing would open.
 """
 
@@ -29,14 +29,14 @@ from typing import Any
 import numpy as np
 
 from granstress.core.errors import InputError
-from granstress.core.resources import Estimate, check_fits
+from granstress.core.estimates import Estimate, check_fits
 from granstress.model.array import PeriodicArray
 from granstress.model.scale import UNIT_RANGE, normalise
 from granstress.periodic.analysis import analyze
 from granstress.transmission.loads import Load
 from granstress.transmission.rays import Ray
-from granstress.transmission.results import SlabResponse, StreamResponse
 from granstress.transmission.slab import Slab, build_slab
+from granstress.transmission.slabresponse import SlabResponse, StreamResponse
 from granstress.transmission.solvers import solve, stream
 from granstress.transmission.solvers.common import Progress
 from granstress.transmission.stability import LayerChoice, mode_warnings, stable_layer
@@ -384,7 +384,7 @@ def respond(
         ``progress(stage, fraction)``.
     check_resources : bool
         Refuse a slab that cannot fit in the available memory (or would take longer
-        than :data:`~granstress.core.resources.MAX_SECONDS`) before building it.
+        than :data:`~granstress.core.estimates.MAX_SECONDS`) before building it.
 
     Returns
     -------
