@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     fmt = args.format
     if fmt is not None:
         suffixes = EXPORT_FORMATS[fmt]
-    out = check_output_path(args.output, "-o", suffixes)
+    out = check_output_path(args.output, "-o", suffixes, (args.file,))
     if fmt is None:
         fmt = next(f for f, sx in EXPORT_FORMATS.items() if out.suffix.lower() in sx)
     array = load_array(args.file)
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
             else:
                 summary.update(write_lammps_data(array, tmp))
 
-        outputs.stage(out, write, "-o")
+        outputs.stage(out, write, "-o", (args.file,))
         if fmt == "vtk":
             text = (
                 f"{summary['grains']} grains ({summary['points'] - summary['grains']} image "

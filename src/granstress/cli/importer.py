@@ -218,7 +218,10 @@ def run(args: argparse.Namespace) -> int:
     """Run ``granstress import``."""
     if args.output is None and not args.json:
         raise InputError("-o", "give the output file (-o OUT.json), or --json for the counts")
-    out_path = None if args.output is None else check_output_path(args.output, "-o", (".json",))
+    inputs = (args.file, args.contacts)
+    out_path = (
+        None if args.output is None else check_output_path(args.output, "-o", (".json",), inputs)
+    )
     result = import_packing(
         args.file,
         args.format,
@@ -235,7 +238,7 @@ def run(args: argparse.Namespace) -> int:
         report["force_outside_self_stresses"] = force_outside_self_stresses(result.array)
     with Outputs() as outputs:
         if out_path is not None:
-            outputs.stage(out_path, lambda tmp: _write(result.array, tmp), "-o")
+            outputs.stage(out_path, lambda tmp: _write(result.array, tmp), "-o", inputs)
         if args.json:
             write_stdout(dumps(report) + "\n")
         else:

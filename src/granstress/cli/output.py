@@ -1,9 +1,10 @@
 """Writing a command's outputs: files exactly at the path given, and standard output.
 
 Every file a command writes goes through :class:`Outputs`: the path is checked first
-(:func:`check_output_path`: not empty, a supported suffix, an existing folder that is
-not a file or on ``/proc``, ``/sys`` or ``/dev``), the content is written to a hidden
-temporary file beside it (``.NAME.tmp-XXXX.SUFFIX``) and moved into place by
+(:func:`check_output_path`: not empty, a supported suffix, not an input, an existing
+folder that is not a file or on ``/proc``, ``/sys`` or ``/dev``), the content is
+written through the one atomic-write helper (:mod:`granstress.core.atomic`) to a
+hidden temporary file beside it (``.NAME.tmp-XXXX.SUFFIX``) and moved into place by
 :meth:`Outputs.commit` only after standard output was written. A failure at any
 point removes the temporary files, so a failed command leaves nothing half-written
 and no file behind.
@@ -20,12 +21,11 @@ import contextlib
 import errno
 import os
 import sys
-import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
+from granstress.core import atomic
 from granstress.core.errors import GranstressError, InputError
-from granstress.core.estimates import TEMPORARY_LOCK, register_temporary, release_temporary
 
 __all__ = [
     "FIGURE_SUFFIXES",
@@ -40,8 +40,8 @@ __all__ = [
 #: Suffixes of figure files (the format follows the suffix).
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
-#: Folders of special file systems where no output file is written.
-SPECIAL_ROOTS = ("/proc", "/sys", "/dev")
+#: Folders of special file systems where no new output file is written.
+SPECIAL_ROOTS = atomic.SPECIAL_ROOTS
 
 
 class OutputError(GranstressError):
@@ -65,16 +65,16 @@ def safe_text(text: str) -> str:
     return text.encode("utf-8", "backslashreplace").decode("utf-8")
 
 
-def _special(path: Path) -> str | None:
-    s = str(path)
-    for root in SPECIAL_ROOTS:
-        if s == root or s.startswith(root + os.sep):
-            return root
-    return None
-
-
-def check_output_path(path: str | os.PathLike[str], field: str, suffixes: Sequence[str]) -> Path:
+def check_output_path(
+    path: str | os.PathLike[str],
+    field: str,
+    suffixes: Sequence[str],
+    inputs: Iterable[object] = (),
+) -> Path:
     """Check that an output file can be written exactly at ``path``.
+
+    The suffix is checked here; everything else (inputs, folders, devices, read-only
+    files, special file systems) by :func:`granstress.core.atomic.check_output_path`.
 
     Parameters
     ----------
@@ -84,6 +84,8 @@ def check_output_path(path: str | os.PathLike[str], field: str, suffixes: Sequen
         Option name for the error message (``"plot"``).
     suffixes : sequence of str
         Accepted suffixes, lower case with the dot (``(".png", ".pdf")``).
+    inputs : iterable of path-like
+        The command's input files, which the output must not be.
 
     Returns
     -------
@@ -94,8 +96,8 @@ def check_output_path(path: str | os.PathLike[str], field: str, suffixes: Sequen
     ------
     InputError
         An empty path, a folder, a missing or unsupported suffix, a parent folder that
-        does not exist or is a file, a special file system, or an existing path that
-        is not a regular file.
+        does not exist or is a file, a special file system, an input, a read-only
+        file, or an existing path that is not a regular file or a character device.
     """
     text = os.fspath(path)
     allowed = ", ".join(suffixes)
@@ -113,20 +115,8 @@ def check_output_path(path: str | os.PathLike[str], field: str, suffixes: Sequen
         raise InputError(
             field, f"unsupported suffix {safe_text(p.suffix)!r} (supported: {allowed})"
         )
-    full = Path(os.path.abspath(p))
-    parent = Path(os.path.realpath(full.parent))
-    root = _special(parent)
-    if root is not None:
-        raise InputError(field, f"cannot write under {root} (a special file system)")
-    if not parent.exists():
-        raise InputError(field, f"folder {safe_text(str(full.parent))!r} does not exist")
-    if not parent.is_dir():
-        raise InputError(field, f"{safe_text(str(full.parent))!r} is a file, not a folder")
-    if full.exists() and not full.is_file():
-        raise InputError(field, f"{safe_text(text)!r} exists and is not a regular file")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(field, f"cannot write in {safe_text(str(parent))!r}: permission denied")
-    return full
+    target = atomic.check_output_path(text, inputs, field=field)
+    return target.path if target.direct else Path(os.path.abspath(p))
 
 
 class Outputs:
@@ -134,6 +124,7 @@ class Outputs:
 
     Use as a context manager: leaving the block by an exception (including an
     interrupt or a termination signal turned into one) removes every staged file.
+    Each file goes through :class:`granstress.core.atomic.AtomicFile`.
 
     Examples
     --------
@@ -144,7 +135,7 @@ class Outputs:
     """
 
     def __init__(self) -> None:
-        self._staged: list[tuple[Path, Path]] = []
+        self._staged: list[atomic.AtomicFile] = []
 
     def __enter__(self) -> Outputs:
         return self
@@ -155,70 +146,63 @@ class Outputs:
     @property
     def paths(self) -> list[Path]:
         """Destinations staged so far."""
-        return [final for _tmp, final in self._staged]
+        return [f.target.path for f in self._staged]
 
-    def stage(self, path: Path, write: Callable[[Path], None], field: str = "output") -> None:
+    def stage(
+        self,
+        path: str | os.PathLike[str],
+        write: Callable[[Path], object],
+        field: str = "output",
+        inputs: Iterable[object] = (),
+    ) -> None:
         """Write a file into a hidden temporary beside ``path`` (same suffix).
 
         Parameters
         ----------
-        path : Path
+        path : path-like
             Destination (checked by :func:`check_output_path`).
         write : callable
             ``write(tmp_path)`` writes the whole file at ``tmp_path``.
         field : str
             Option name for error messages.
+        inputs : iterable of path-like
+            Input files the destination must not be.
 
         Raises
         ------
         OutputError
             The file system refused the write (full disk, permissions).
+        InputError
+            A device refused the write (``/dev/full``), or a refused destination.
         """
-        fd, name = tempfile.mkstemp(
-            prefix=f".{path.stem}.tmp-", suffix=path.suffix, dir=path.parent
-        )
-        os.close(fd)
-        tmp = Path(name)
-        register_temporary(tmp)
-        self._staged.append((tmp, path))
+        staged = atomic.AtomicFile(path, inputs=inputs, field=field)
+        self._staged.append(staged)
         try:
-            write(tmp)
-            os.chmod(tmp, 0o666 & ~_umask())  # as open() would create it, not mkstemp's 0600
-            with open(tmp, "rb") as fh:
-                os.fsync(fh.fileno())
+            write(staged.path)
         except OSError as exc:
-            raise OutputError(
-                f"{field}: cannot write {safe_text(str(path))!r}: {exc.strerror or exc}"
-            ) from None
+            raise _output_error(staged.wrap(exc)) from None
 
     def commit(self) -> None:
         """Move every staged file into place (renames within each folder)."""
         while self._staged:
-            tmp, final = self._staged[0]
-            with TEMPORARY_LOCK:
-                try:
-                    os.replace(tmp, final)
-                except OSError as exc:
-                    raise OutputError(
-                        f"cannot write {safe_text(str(final))!r}: {exc.strerror or exc}"
-                    ) from None
-                release_temporary(tmp)
-                self._staged.pop(0)
+            try:
+                self._staged[0].commit()
+            except atomic.WriteError as exc:
+                raise _output_error(exc) from None
+            self._staged.pop(0)
 
     def discard(self) -> None:
         """Remove the staged temporary files (nothing is moved into place)."""
-        with TEMPORARY_LOCK:
-            while self._staged:
-                tmp, _final = self._staged.pop()
-                with contextlib.suppress(OSError):
-                    tmp.unlink()
-                release_temporary(tmp)
+        while self._staged:
+            self._staged.pop().discard()
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
+def _output_error(exc: GranstressError) -> GranstressError:
+    """A regular file's write failure as an :class:`OutputError` (exit 1); a device's
+    refusal stays an input error (exit 2)."""
+    if isinstance(exc, atomic.WriteError):
+        return OutputError(str(exc))
+    return exc
 
 
 _STDOUT_CLOSED = False
