@@ -51,6 +51,7 @@ nav:
   - Ensembles of disordered arrays: ensembles.md
   - Real packings: packings.md
   - Jammed packings: jamming.md
+  - Compliant grains and elasticity: elastic.md
   - Paper vs engine: paper-vs-engine.md
   - Benchmarks: benchmarks.md
   # One page per layer, in import order. Each renders its subpackage with every

@@ -23,6 +23,7 @@ from functools import cached_property
 import numpy as np
 
 from granstress.core.errors import InputError
+from granstress.model.interaction import Interaction
 
 #: Relative tolerance (in units of the array's length scale) under which a contact
 #: normal line is taken to pass through the grain centre (sphere detection) and
@@ -133,6 +134,36 @@ def _check_forces(value, friction: np.ndarray, normals: np.ndarray) -> np.ndarra
     return f
 
 
+def _check_stiffness(value, friction: np.ndarray) -> np.ndarray | None:
+    """Contact stiffnesses ``(C, 2)``: ``k_n`` and ``k_t`` (NaN for a frictionless contact).
+
+    Accepts ``(C,)`` (``k_n``; rough contacts get ``k_t = k_n``) or ``(C, 2)``.
+    """
+    if value is None:
+        return None
+    C = friction.shape[0]
+    try:
+        k = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("contacts[].stiffness", "must be numbers") from None
+    if k.shape == (C,):
+        k = np.stack([k, np.where(friction, k, np.nan)], axis=1)
+    elif k.shape == (C, 2):
+        k[~friction, 1] = np.nan
+    else:
+        raise InputError("contacts[].stiffness", f"must have shape ({C},) or ({C}, 2)")
+    need = np.stack([np.ones(C, dtype=bool), friction], axis=1)
+    bad = need & ~(np.isfinite(k) & (k > 0))
+    if bad.any():
+        c, j = (int(v) for v in np.argwhere(bad)[0])
+        what = "normal stiffness k_n" if j == 0 else "tangential stiffness k_t"
+        raise InputError(
+            f"contacts[{c}].stiffness",
+            f"the {what} must be a positive finite number, got {float(k[c, j])!r}",
+        )
+    return k
+
+
 @dataclass(frozen=True, eq=False)
 class PeriodicArray:
     """An immutable periodic array of rigid grains.
@@ -167,6 +198,16 @@ class PeriodicArray:
         when compressive; every contact frictionless); shape ``(C, d)``, the force
         ``f`` that ``g`` exerts on ``h`` (frictionless rows must lie along the
         normal). NaN where a contact has no measured force.
+    stiffness : array_like, shape (C,) or (C, 2), optional
+        Contact stiffnesses: the normal stiffness ``k_n`` of every contact, or the
+        pairs ``(k_n, k_t)`` (``k_t`` the tangential stiffness of a perfectly rough
+        contact, ignored for frictionless ones). Stored as ``(C, 2)`` with ``k_t``
+        NaN for frictionless contacts; given as ``(C,)``, rough contacts get
+        ``k_t = k_n``. Every value must be positive and finite.
+    interaction : Interaction, optional
+        The pair law of the grains (:class:`~granstress.model.interaction.Interaction`);
+        :func:`granstress.model.compliance.with_interaction` attaches it together with
+        the stiffnesses it gives.
 
     Raises
     ------
@@ -186,6 +227,8 @@ class PeriodicArray:
     radii: np.ndarray | None = None
     source_ids: tuple[str | int | None, ...] | None = None
     forces: np.ndarray | None = None
+    stiffness: np.ndarray | None = None
+    interaction: Interaction | None = None
     _index: dict[str, int] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -262,6 +305,9 @@ class PeriodicArray:
         radii = _check_radii(self.radii, len(names))
         sids = _check_source_ids(self.source_ids, len(names))
         forces = _check_forces(self.forces, fr, unit)
+        stiffness = _check_stiffness(self.stiffness, fr)
+        if self.interaction is not None and not isinstance(self.interaction, Interaction):
+            raise InputError("interaction", "must be an Interaction record")
         object.__setattr__(self, "lattice", _readonly(lat))
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "centers", _readonly(cen))
@@ -273,6 +319,7 @@ class PeriodicArray:
         object.__setattr__(self, "radii", None if radii is None else _readonly(radii))
         object.__setattr__(self, "source_ids", sids)
         object.__setattr__(self, "forces", None if forces is None else _readonly(forces))
+        object.__setattr__(self, "stiffness", None if stiffness is None else _readonly(stiffness))
         object.__setattr__(self, "_index", seen)
 
     # ------------------------------------------------------------------ basics
@@ -414,7 +461,13 @@ class PeriodicArray:
 
     def _extras(self, **changes) -> dict:
         """The optional fields as keyword arguments, with ``changes`` applied."""
-        out = {"radii": self.radii, "source_ids": self.source_ids, "forces": self.forces}
+        out = {
+            "radii": self.radii,
+            "source_ids": self.source_ids,
+            "forces": self.forces,
+            "stiffness": self.stiffness,
+            "interaction": self.interaction,
+        }
         out.update(changes)
         return out
 
@@ -425,8 +478,17 @@ class PeriodicArray:
         shift: Sequence[float] | None = None,
         scale: float = 1.0,
     ) -> PeriodicArray:
-        """A rigidly rotated, translated and uniformly scaled copy."""
+        """A rigidly rotated, translated and uniformly scaled copy.
+
+        Forces are kept. With ``scale = s`` the stiffnesses are divided by ``|s|``
+        and the interaction's energy scale multiplied by ``|s|``, so that every
+        contact's relative deformation ``f / (k r)`` (and the law's overlap
+        ``1 - r / s``) is unchanged: the scaled copy is the same physical state in
+        other units of length. Energies then scale as ``|s|``, elastic moduli as
+        ``|s|**(1 - d)``.
+        """
         d = self.dimension
+        a = abs(float(scale))
         Q = np.eye(d) if rotation is None else np.asarray(rotation, dtype=float)
         s = np.zeros(d) if shift is None else np.asarray(shift, dtype=float)
         return PeriodicArray(
@@ -440,7 +502,11 @@ class PeriodicArray:
             friction=self.friction,
             description=self.description,
             **self._extras(
-                radii=None if self.radii is None else abs(scale) * self.radii,
+                radii=None if self.radii is None else a * self.radii,
+                stiffness=None if self.stiffness is None or a == 0 else self.stiffness / a,
+                interaction=(
+                    None if self.interaction is None or a == 0 else self.interaction.scaled(a)
+                ),
                 forces=(
                     self.forces
                     if self.forces is None or self.forces.ndim == 1
@@ -491,6 +557,7 @@ class PeriodicArray:
                     None if self.source_ids is None else tuple(self.source_ids[i] for i in gp)
                 ),
                 forces=None if self.forces is None else self.forces[cp],
+                stiffness=None if self.stiffness is None else self.stiffness[cp],
             ),
         )
 
@@ -587,6 +654,7 @@ class PeriodicArray:
                 radii=None if self.radii is None else np.tile(self.radii, det),
                 source_ids=None if self.source_ids is None else self.source_ids * det,
                 forces=None if self.forces is None else np.tile(self.forces, reps),
+                stiffness=None if self.stiffness is None else np.tile(self.stiffness, (det, 1)),
             ),
         )
 

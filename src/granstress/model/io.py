@@ -49,6 +49,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from granstress.core.errors import InputError
 from granstress.model.array import GEOMETRY_RTOL, PeriodicArray
+from granstress.model.interaction import Interaction
 
 __all__ = [
     "FORMATS",
@@ -93,6 +94,7 @@ def _contact_items(array: PeriodicArray) -> Iterator[dict[str, Any]]:
     names = array.names
     forces = None if array.forces is None else array.forces.tolist()
     phis = None if array.forces is None else array.normal_forces.tolist()
+    stiff = None if array.stiffness is None else array.stiffness.tolist()
     rows = zip(
         array.between.tolist(),
         array.offsets.tolist(),
@@ -115,7 +117,21 @@ def _contact_items(array: PeriodicArray) -> Iterator[dict[str, Any]]:
                     con["force"] = forces[c]
             elif not math.isnan(phis[c]):
                 con["force"] = phis[c]
+        if stiff is not None:
+            con["stiffness"] = stiff[c] if f else stiff[c][0]
         yield con
+
+
+def _head(array: PeriodicArray) -> dict[str, Any]:
+    """The top-level fields before ``grains`` (``interaction`` only when set)."""
+    head: dict[str, Any] = {
+        "description": array.description,
+        "dimension": array.dimension,
+        "lattice": array.lattice.tolist(),
+    }
+    if array.interaction is not None:
+        head["interaction"] = array.interaction.to_dict()
+    return head
 
 
 def array_to_dict(array: PeriodicArray) -> dict:
@@ -133,9 +149,7 @@ def array_to_dict(array: PeriodicArray) -> dict:
         with :func:`array_from_dict` gives an equal array.
     """
     return {
-        "description": array.description,
-        "dimension": array.dimension,
-        "lattice": array.lattice.tolist(),
+        **_head(array),
         "grains": list(_grain_items(array)),
         "contacts": list(_contact_items(array)),
     }
@@ -156,12 +170,7 @@ def write_array(array: PeriodicArray, stream: TextIO, chunk: int = 4096) -> None
     chunk : int
         Grains or contacts encoded per piece.
     """
-    head = {
-        "description": array.description,
-        "dimension": array.dimension,
-        "lattice": array.lattice.tolist(),
-    }
-    stream.write(json.dumps(head)[:-1])
+    stream.write(json.dumps(_head(array))[:-1])
     for key, items in (("grains", _grain_items(array)), ("contacts", _contact_items(array))):
         stream.write(f", {json.dumps(key)}: [")
         first = True
@@ -221,6 +230,18 @@ class _ContactDoc(BaseModel):
     normal: list[float]
     friction: bool = False
     force: float | list[float] | None = None
+    stiffness: float | list[float] | None = None
+
+
+class _InteractionDoc(BaseModel):
+    """Schema of the optional interaction record."""
+
+    model_config = _ITEM
+
+    law: str
+    exponent: float | None = None
+    energy_scale: float = 1.0
+    tangential_ratio: float = 1.0
 
 
 class _ArrayDoc(BaseModel):
@@ -231,6 +252,7 @@ class _ArrayDoc(BaseModel):
     description: str = ""
     dimension: int
     lattice: list[list[float]]
+    interaction: _InteractionDoc | None = None
     grains: list[_GrainDoc]
     contacts: list[_ContactDoc]
 
@@ -238,6 +260,7 @@ class _ArrayDoc(BaseModel):
 _ALLOWED_FIELDS = {
     "grains": ", ".join(_GrainDoc.model_fields),
     "contacts": ", ".join(_ContactDoc.model_fields),
+    "interaction": ", ".join(_InteractionDoc.model_fields),
 }
 
 
@@ -395,6 +418,16 @@ def _check_force(at: str, con: _ContactDoc, d: int) -> None:
         raise _fail(f"{at}.force", "must be one number phi (a frictionless contact)")
 
 
+def _check_stiffness(at: str, con: _ContactDoc) -> None:
+    """The optional stiffness: ``k_n``, or ``[k_n, k_t]`` for a rough contact."""
+    if con.stiffness is None:
+        return
+    if isinstance(con.stiffness, list):
+        if not con.friction:
+            raise _fail(f"{at}.stiffness", "must be one number k_n (a frictionless contact)")
+        _check_length(f"{at}.stiffness", con.stiffness, 2, "length")
+
+
 def _check_contact(
     at: str, con: _ContactDoc, index: Mapping[str, int], d: int
 ) -> tuple[int, int, np.ndarray]:
@@ -420,6 +453,7 @@ def _check_contact(
             f"grain {_quote(con.between[0])} cannot touch itself in its own cell (offset 0)",
         )
     _check_force(at, con, d)
+    _check_stiffness(at, con)
     return g, h, normal
 
 
@@ -485,6 +519,22 @@ def _build(doc: _ArrayDoc) -> PeriodicArray:
                 if con.force is None:
                     continue
                 forces[c] = con.force if con.friction else con.force * normals[c]
+    stiffness = None
+    if any(con.stiffness is not None for con in doc.contacts):
+        stiffness = np.empty((C, 2))
+        for c, con in enumerate(doc.contacts):
+            if con.stiffness is None:
+                raise _fail(
+                    f"contacts[{c}].stiffness",
+                    "required field is missing (other contacts have one: give every "
+                    "contact a stiffness, or none)",
+                )
+            k = con.stiffness
+            stiffness[c] = k if isinstance(k, list) else (k, k)
+    interaction = None
+    if doc.interaction is not None:
+        it = doc.interaction
+        interaction = Interaction(it.law, it.exponent, it.energy_scale, it.tangential_ratio)
     try:
         return PeriodicArray(
             lattice=lattice,
@@ -499,6 +549,8 @@ def _build(doc: _ArrayDoc) -> PeriodicArray:
             radii=radii,
             source_ids=source_ids,
             forces=forces,
+            stiffness=stiffness,
+            interaction=interaction,
         )
     except InputError as exc:  # the model's own (coarser) checks
         raise _fail(exc.field, exc.message) from exc
@@ -533,6 +585,7 @@ def _from_dict(data: object) -> PeriodicArray:
 _UNION_FIELDS = {
     "force": "must be a number (frictionless contact) or d numbers (frictional contact)",
     "source_id": "must be a string or an integer",
+    "stiffness": "must be a number k_n or, for a rough contact, the pair [k_n, k_t]",
 }
 
 
