@@ -24,6 +24,7 @@ from granstress.core.errors import InputError
 from granstress.core.linalg import RANK_RTOL, subspaces
 from granstress.core.serialize import dumps
 from granstress.model.array import PeriodicArray
+from granstress.model.compliance import Interaction, stiffness_source, with_interaction
 from granstress.model.io import dumps_array, write_array
 from granstress.model.packings.importing import FORMATS, import_packing
 from granstress.periodic.equilibrium import EquilibriumOperator
@@ -124,6 +125,16 @@ def _gap(text: str) -> float:
     return v
 
 
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return v
+
+
 def _frame(text: str) -> int:
     try:
         return int(text, 10)
@@ -210,6 +221,20 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         action="store_true",
         help="keep every grain (no rattler removal)",
     )
+    p.add_argument(
+        "--law",
+        choices=("harmonic", "hertz"),
+        default=None,
+        help="attach this pair law U = (eps/a)(1 - r/s)^a and the contact stiffnesses it "
+        "gives from the radii and overlaps (docs/elastic.md)",
+    )
+    p.add_argument(
+        "--energy-scale",
+        type=_positive,
+        default=1.0,
+        metavar="E",
+        help="energy scale eps of --law (default 1)",
+    )
     p.set_defaults(func=run)
     return p
 
@@ -233,12 +258,16 @@ def run(args: argparse.Namespace) -> int:
         friction=args.friction,
         keep_rattlers=args.keep_rattlers,
     )
+    array = result.array
+    if args.law is not None:
+        array = with_interaction(array, Interaction(args.law, energy_scale=args.energy_scale))
     report = result.to_dict()
+    report["stiffness_source"] = stiffness_source(array)
     if result.array.forces is not None:
         report["force_outside_self_stresses"] = force_outside_self_stresses(result.array)
     with Outputs() as outputs:
         if out_path is not None:
-            outputs.stage(out_path, lambda tmp: _write(result.array, tmp), "-o", inputs)
+            outputs.stage(out_path, lambda tmp: _write(array, tmp), "-o", inputs)
         if args.json:
             write_stdout(dumps(report) + "\n")
         else:
