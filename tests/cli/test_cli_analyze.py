@@ -369,13 +369,15 @@ def test_nothing_half_written(
     assert err == "granstress: error: closed_form_notes: cannot be shown\n"
 
 
-def test_non_finite_report_is_an_error(
+def test_non_finite_numbers_are_written_as_null(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    """The report goes through granstress.core.serialize: strict JSON, NaN as null."""
     monkeypatch.setattr(PeriodicAnalysis, "to_dict", lambda self: {"coordination": float("nan")})
     rc, out, err = run_main(["analyze", str(example("cubic-spheres")), "--json"], capsys)
-    assert (rc, out) == (2, "")
-    assert err.startswith("granstress: error: the report contains non-finite numbers")
+    assert (rc, err) == (0, "")
+    assert json.loads(out) == {"coordination": None}
+    assert "NaN" not in out
 
 
 # ---------------------------------------------------------------------- progress

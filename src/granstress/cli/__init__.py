@@ -51,6 +51,8 @@ import argparse  # noqa: E402
 
 from granstress.core.errors import GranstressError  # noqa: E402
 
+__all__ = ["COMMANDS", "build_parser", "main"]
+
 #: Sub-commands and the modules that define them, in the order shown by
 #: ``granstress --help`` (``import`` is a Python keyword, hence ``importer``).
 COMMANDS = (

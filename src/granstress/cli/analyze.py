@@ -6,11 +6,14 @@ characteristic (ray) directions, the differential law and the rank decisions wit
 their singular-value gaps. ``--json`` prints
 :meth:`~granstress.periodic.analysis.PeriodicAnalysis.to_dict` instead.
 
-When the array carries measured contact forces, both outputs gain a
-``measured_forces`` block (:func:`granstress.periodic.forces.measured_forces`);
-``--bloch-scan N`` adds a ``bloch_scan`` block
-(:func:`granstress.periodic.bloch.bloch_scan`) and ``--bloch-plot FILE`` draws it.
-Without forces and without ``--bloch-scan`` the output is that of the analysis alone.
+This module only parses and renders: everything shown is computed by the library.
+``--json`` is :meth:`~granstress.periodic.analysis.PeriodicAnalysis.to_dict` (the
+analysis, its ``closed_form`` block and, when the array carries measured contact
+forces, its ``measured_forces`` block,
+:attr:`~granstress.periodic.analysis.PeriodicAnalysis.measured_forces`) written by
+:func:`granstress.core.serialize.dumps`; ``--bloch-scan N`` adds a ``bloch_scan``
+block (:func:`granstress.periodic.bloch.bloch_scan`) and ``--bloch-plot FILE`` draws
+it.
 
 Progress goes to standard error, never to standard output: a rich status line when
 standard error is a terminal, one plain line per stage for big cells (more than
@@ -25,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import math
 import sys
 import time
@@ -40,27 +42,15 @@ from rich.text import Text
 
 from granstress.core.errors import AnalysisError, GranstressError, InputError
 from granstress.core.linalg import RANK_RTOL, SPARSE_ANALYSIS_LIMIT, RankDecision
-from granstress.core.serialize import to_jsonable
+from granstress.core.serialize import dumps
 from granstress.model.array import PeriodicArray
 from granstress.model.io import load_array
 from granstress.model.scale import normalise
 from granstress.periodic.analysis import PeriodicAnalysis, Progress, analyze
 from granstress.periodic.bloch import MAX_GRID, BlochScan, bloch_scan
-from granstress.periodic.closedforms import closed_form_report
-from granstress.periodic.forces import MeasuredForces, measured_forces
+from granstress.periodic.forces import IncompleteForces, MeasuredForces
 
 _T = TypeVar("_T")
-
-#: One-line meaning of every class, shown next to it.
-CLASS_MEANING = {
-    "GL": "linear constitutive law: d supported stresses, the isotropic one not among them",
-    "FPA": "fixed principal axes: d supported stresses including the isotropic one",
-    "DL": "every symmetric stress supported; differential constitutive law at first order",
-    "mixed": "d < stress dimension < d(d+1)/2",
-    "hyperstatic": "more unknowns than equations",
-    "hypostatic": "fewer unknowns than equations",
-    "degenerate": "fewer than d supported stresses",
-}
 
 _AXES = "xyz"
 
@@ -183,25 +173,18 @@ def run(args: argparse.Namespace) -> int:
             "analysis",
             lambda: analyze(array, rtol=args.rtol, solver=args.solver, progress=progress),
         )
-        cf = _guarded(
-            "closed-form check", lambda: closed_form_report(array, rtol=args.rtol, analysis=an)
-        )
-    mf = _guarded("measured forces", lambda: forces_block(array, an))
+        _guarded("closed-form check", lambda: an.closed_form)
+    _guarded("measured forces", lambda: an.measured_forces)
     scan = None
     if grid is not None:
         scan = _guarded(
             "Bloch scan", lambda: bloch_scan(array, grid, solver=_bloch_solver(args.solver))
         )
     if args.json:
-        text = _guarded(
-            "writing the report",
-            lambda: json_report(an, closed_form=cf, forces=mf, bloch=scan),
-        )
+        text = _guarded("writing the report", lambda: json_report(an, bloch=scan))
     else:
-        notes = closed_form_notes(cf)
         text = _guarded(
-            "writing the summary",
-            lambda: summary(an, source=args.file, notes=notes, forces=mf, bloch=scan),
+            "writing the summary", lambda: summary(an, source=args.file, bloch=scan)
         )
     if plot_to is not None and scan is not None:
         save_bloch_plot(scan, plot_to)
@@ -214,31 +197,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _bloch_solver(solver: str) -> str:
     return solver if solver in ("dense", "sparse") else "auto"
-
-
-def forces_block(array: PeriodicArray, an: PeriodicAnalysis) -> MeasuredForces | dict | None:
-    """The measured-forces comparison of an array that carries forces.
-
-    Returns
-    -------
-    MeasuredForces, dict or None
-        None without forces; ``{"complete": False, "given": k, "contacts": C}`` when
-        only some contacts carry a force (nothing is compared then).
-    """
-    f = getattr(array, "forces", None)
-    if f is None:
-        return None
-    f = np.asarray(f, dtype=float)
-    given = int(np.count_nonzero(~np.isnan(f.reshape(len(f), -1)).any(axis=1)))
-    if given < array.n_contacts:
-        return {"complete": False, "given": given, "contacts": array.n_contacts}
-    return measured_forces(array, f, rtol=an.rtol, solver=an.solver, analysis=an)
-
-
-def _forces_dict(mf: MeasuredForces | dict, contacts: int) -> dict:
-    if isinstance(mf, dict):
-        return dict(mf)
-    return {"complete": True, "given": contacts, "contacts": contacts, **mf.to_dict()}
 
 
 def save_bloch_plot(scan: BlochScan, path: str) -> None:
@@ -323,54 +281,14 @@ def progress_reporter(
 
 
 # ---------------------------------------------------------------------- JSON
-def _jsonable(obj: Any) -> Any:
-    """``json.dumps`` fallback for numpy scalars and arrays."""
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"Object of type {type(obj).__name__} is not JSON serializable")
-
-
-def closed_form_notes(cf: Mapping | None) -> list[str]:
-    """Plain-language lines comparing the paper's closed form with the engine."""
-    if not cf or cf.get("kind") is None:
-        return []
-    lines = [f"closed form ({cf['kind']}, {cf.get('paper_equation')}): {cf.get('note', '')}"]
-    if cf.get("distance") is not None:
-        lines.append(
-            f"closed form rank {cf.get('rank')} (paper's count {cf.get('expected_rank')}), "
-            f"subspace distance to the engine's N: {cf['distance']:.1e}"
-        )
-    return lines
-
-
-def json_report(
-    an: PeriodicAnalysis,
-    closed_form: Mapping | None = None,
-    forces: MeasuredForces | dict | None = None,
-    bloch: BlochScan | None = None,
-) -> str:
-    """The ``--json`` report: ``an.to_dict()`` (plus ``closed_form``,
-    ``measured_forces`` and ``bloch_scan`` when given) as indented JSON with a final
-    newline.
-
-    Raises
-    ------
-    AnalysisError
-        If the report holds non-finite numbers (which JSON cannot represent).
-    """
+def json_report(an: PeriodicAnalysis, bloch: BlochScan | None = None) -> str:
+    """The ``--json`` report: ``an.to_dict()`` (plus ``bloch_scan`` when given),
+    written by :func:`granstress.core.serialize.dumps` (non-finite numbers are
+    ``null``), indented, with a final newline."""
     report = an.to_dict()
-    if closed_form is not None:
-        report["closed_form"] = dict(closed_form)
-    if forces is not None:
-        report["measured_forces"] = to_jsonable(_forces_dict(forces, an.array.n_contacts))
     if bloch is not None:
-        report["bloch_scan"] = to_jsonable(bloch.to_dict())
-    try:
-        return json.dumps(report, indent=2, allow_nan=False, default=_jsonable) + "\n"
-    except ValueError as exc:
-        raise AnalysisError(f"the report contains non-finite numbers ({exc})") from exc
+        report["bloch_scan"] = bloch.to_dict()
+    return dumps(report)
 
 
 # ---------------------------------------------------------------------- summary
@@ -432,7 +350,7 @@ def _counts(an: PeriodicAnalysis) -> list[RenderableType]:
     iso = "yes" if an.isotropic_supported else "no"
     t.add_row("isotropic stress supported", iso, f"residual {an.isotropic_residual:.2e}")
     cls = an.class_
-    t.add_row(Text("class", style="bold"), Text(cls, style="bold"), CLASS_MEANING.get(cls, ""))
+    t.add_row(Text("class", style="bold"), Text(cls, style="bold"), an.class_meaning)
     return [_heading("Counts (per cell)"), t]
 
 
@@ -468,27 +386,16 @@ def _characteristics(an: PeriodicAnalysis) -> list[RenderableType]:
             out.append(t)
         else:
             out.append(Text("  none (no real characteristic)"))
-        n_real = len(ch.rays)
-        if ch.hyperbolic:
-            kind = f"hyperbolic: {n_real} real characteristic direction(s)"
-        elif n_real == 0:
-            kind = f"elliptic: no real characteristics ({ch.complex_roots} complex roots)"
-        else:
-            kind = (
-                f"partly elliptic: {n_real} real characteristic direction(s), "
-                f"{ch.complex_roots} complex root(s)"
-            )
-        out.append(Text(f"  type (degree {ch.degree} in k): {kind}"))
+        out.append(Text(f"  type (degree {ch.degree} in k): {ch.describe()}"))
         return out
     form = an.characteristic_form
     if form is None:
         out.append(Text("  none (force balance and the law do not form a square system)"))
         return out
-    terms = form.get("terms", {})
-    poly = " ".join(f"{c:+.4f} {m}" for m, c in terms.items()) or "0"
-    out.append(Text(f"  characteristic form of degree {form.get('degree')}: det Q(k) = {poly}"))
-    if "fit_residual" in form:
-        out.append(Text(f"  (fit residual {form['fit_residual']:.1e})", style="dim"))
+    out.append(
+        Text(f"  characteristic form of degree {form.degree}: det Q(k) = {form.polynomial()}")
+    )
+    out.append(Text(f"  (fit residual {form.fit_residual:.1e})", style="dim"))
     return out
 
 
@@ -536,12 +443,12 @@ def _note_lines(notes: Any) -> list[str]:
     return [str(notes)]
 
 
-def _forces_section(mf: MeasuredForces | dict) -> list[RenderableType]:
+def _forces_section(mf: MeasuredForces | IncompleteForces) -> list[RenderableType]:
     out: list[RenderableType] = [_heading("Measured forces")]
-    if isinstance(mf, dict):
+    if isinstance(mf, IncompleteForces):
         out.append(
             Text(
-                f"  forces given on {mf['given']} of {mf['contacts']} contacts only: "
+                f"  forces given on {mf.given} of {mf.contacts} contacts only: "
                 "not compared with the self-stresses"
             )
         )
@@ -641,7 +548,6 @@ def summary(
     source: str = "",
     console: Console | None = None,
     notes: Any = None,
-    forces: MeasuredForces | dict | None = None,
     bloch: BlochScan | None = None,
 ) -> str:
     """The readable summary of an analysis, rendered to a string.
@@ -656,9 +562,7 @@ def summary(
         Console whose settings (width, colour) are used; by default one on
         standard output, which emits no colour codes when that is not a terminal.
     notes : str, list or mapping, optional
-        Lines shown under Notes.
-    forces : MeasuredForces or dict, optional
-        The measured-forces comparison (a section of its own).
+        Lines shown under Notes, after those of the closed-form comparison.
     bloch : BlochScan, optional
         A Bloch scan (a section of its own).
 
@@ -691,22 +595,16 @@ def summary(
     parts.append(
         Text(f"  first-order force balance check: {an.force_balance_check:.1e} (relative)")
     )
-    for dec in an.rank_decisions:
-        if not dec.clear:
-            parts.append(
-                Text(
-                    f"  warning: the rank decision on {dec.what} has a narrow singular-value "
-                    f"gap (ratio {_sci(dec.gap_ratio)}); the result depends on --rtol",
-                    style="yellow",
-                )
-            )
-    for w in getattr(an, "warnings", ()) or ():
-        parts.append(Text(f"  warning: {w}", style="yellow"))
+    # each unclear rank decision once (the table marks it; this line says why)
+    for w in an.warnings:
+        parts.append(Text(f"  warning: {w}; the result depends on --rtol", style="yellow"))
+    forces = an.measured_forces
     if forces is not None:
         parts += _forces_section(forces)
     if bloch is not None:
         parts += _bloch_section(bloch)
-    notes = _note_lines(notes)
+    cf = an.closed_form
+    notes = (cf.notes() if cf is not None else []) + _note_lines(notes)
     if notes:
         parts.append(_heading("Notes"))
         parts.extend(Text(f"  {line}") for line in notes)

@@ -5,9 +5,57 @@
 supported stresses, the law, the class), :mod:`~granstress.periodic.characteristics`
 (stress-transmission rays), :mod:`~granstress.periodic.closedforms` (the paper's
 closed forms), :mod:`~granstress.periodic.mohr` (eq. 16) and
-:mod:`~granstress.periodic.compression`.
+:mod:`~granstress.periodic.compression`; :mod:`~granstress.periodic.classes` (what each
+class means), :mod:`~granstress.periodic.forces` (measured forces),
+:mod:`~granstress.periodic.bloch` (the Bloch scan).
 """
 
+# closedforms and forces register the closed_form and measured_forces blocks of
+# every analysis (PeriodicAnalysis.to_dict) when imported.
+from granstress.periodic import closedforms as _closedforms  # noqa: F401
+from granstress.periodic import forces as _forces  # noqa: F401
 from granstress.periodic.analysis import PeriodicAnalysis, analyze
 
-__all__ = ["PeriodicAnalysis", "analyze"]
+
+def _present(module: str) -> bool:
+    """Whether a module of this package is installed (checked without importing it)."""
+    import os
+
+    base = os.path.join(os.path.dirname(__file__), module.rpartition(".")[2])
+    return os.path.exists(base + ".py") or os.path.exists(os.path.join(base, "__init__.py"))
+
+
+#: Public names imported on first use: name -> ``"module"`` or ``"module:name"``.
+_LAZY = {
+    "BlochScan": "granstress.periodic.bloch",
+    "bloch_scan": "granstress.periodic.bloch",
+    "Characteristics2D": "granstress.periodic.characteristics",
+    "CharacteristicForm": "granstress.periodic.characteristics",
+    "ClosedFormComparison": "granstress.periodic.closedforms",
+    "closed_form_report": "granstress.periodic.closedforms",
+    "compare_closed_form": "granstress.periodic.closedforms",
+    "ClassMeaning": "granstress.periodic.classes",
+    "CLASS_MEANINGS": "granstress.periodic.classes",
+    "MeasuredForces": "granstress.periodic.forces",
+    "measured_forces": "granstress.periodic.forces",
+    "elastic": "granstress.periodic.elastic",
+}
+_LAZY = {k: v for k, v in _LAZY.items() if _present(v.partition(":")[0])}
+
+__all__ = ["PeriodicAnalysis", "analyze", *_LAZY]
+
+
+def __getattr__(name: str):  # noqa: ANN202 (PEP 562: imported on first use)
+    target = _LAZY.get(name)
+    if target is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    module, _, attr = target.partition(":")
+    value = getattr(importlib.import_module(module), attr or name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():  # noqa: ANN202
+    return sorted(set(globals()) | set(_LAZY))

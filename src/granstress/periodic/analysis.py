@@ -31,6 +31,7 @@ import weakref
 from collections import deque
 from collections.abc import Callable
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -46,16 +47,54 @@ from granstress.core.linalg import (
     subspaces,
     to_mandel,
 )
+from granstress.core.serialize import to_jsonable
 from granstress.model.array import PeriodicArray
+from granstress.model.inputs import ArrayLike, as_array
 from granstress.model.scale import normalise
 from granstress.periodic.characteristics import (
+    CharacteristicForm,
     Characteristics2D,
     characteristic_form,
     characteristics_2d,
 )
+from granstress.periodic.classes import CLASSES, meaning
 from granstress.periodic.equilibrium import EquilibriumOperator
 
-CLASSES = ("GL", "FPA", "DL", "mixed", "hyperstatic", "hypostatic", "degenerate")
+__all__ = [
+    "CLASSES",
+    "RECENT",
+    "STAGES",
+    "PeriodicAnalysis",
+    "Progress",
+    "analyze",
+    "cached_analyses",
+    "clear_cache",
+    "register_block",
+]
+
+#: The result blocks other modules of this layer add to an analysis, in the order of
+#: :meth:`PeriodicAnalysis.to_dict`: name -> ``fn(analysis)`` giving a result with
+#: ``to_dict()`` or None (then the block is left out). Registered on import by
+#: :mod:`granstress.periodic.closedforms` (``closed_form``) and
+#: :mod:`granstress.periodic.forces` (``measured_forces``), which import this module
+#: (so this one cannot import them); :mod:`granstress.periodic` imports both.
+_BLOCKS: dict[str, Callable[[PeriodicAnalysis], Any]] = {}
+_BLOCK_ORDER = ("closed_form", "measured_forces")
+
+
+def register_block(name: str, fn: Callable[[PeriodicAnalysis], Any]) -> None:
+    """Register how the block ``name`` of :meth:`PeriodicAnalysis.to_dict` is computed.
+
+    Parameters
+    ----------
+    name : {"closed_form", "measured_forces"}
+        The block.
+    fn : callable
+        ``fn(analysis)``: the block's typed result (with ``to_dict()``), or None.
+    """
+    if name not in _BLOCK_ORDER:
+        raise ValueError(f"unknown analysis block {name!r}")
+    _BLOCKS[name] = fn
 
 #: ``progress(stage, fraction)``: the stage being computed and the fraction done (0 to 1).
 Progress = Callable[[str, float], None]
@@ -392,13 +431,24 @@ class PeriodicAnalysis:
         return characteristics_2d(self._constit_m.T, self._differential_mandel)
 
     @property
-    def rays(self) -> np.ndarray:
-        """2D ray directions t (unit, up to sign), shape (r, 2); empty if none."""
+    def characteristic_directions(self) -> np.ndarray:
+        """2D ray directions t (unit, up to sign), shape (r, 2); empty if none (and in
+        3D). The ``characteristic_directions`` of ``analyze --json``."""
         ch = self.characteristics
         return ch.rays if ch is not None else np.zeros((0, self.array.dimension))
 
+    @property
+    def rays(self) -> np.ndarray:
+        """Former name of :attr:`characteristic_directions` (the same array)."""
+        return self.characteristic_directions
+
+    @property
+    def class_meaning(self) -> str:
+        """One line: what :attr:`class_` means (:mod:`granstress.periodic.classes`)."""
+        return meaning(self.class_)
+
     @cached_property
-    def characteristic_form(self) -> dict | None:
+    def characteristic_form(self) -> CharacteristicForm | None:
         """det Q(k) as a homogeneous polynomial (the 3D characteristic cone)."""
         if self.class_ in ("hyperstatic", "hypostatic"):
             return None
@@ -406,9 +456,97 @@ class PeriodicAnalysis:
             self._constit_m.T, self._differential_mandel, self.array.dimension
         )
 
+    def _block(self, name: str) -> Any:
+        fn = _BLOCKS.get(name)
+        if fn is None:  # pragma: no cover - granstress.periodic registers both
+            raise AnalysisError(f"the {name} block is not available (import granstress.periodic)")
+        return fn(self)
+
+    @cached_property
+    def closed_form(self) -> Any:
+        """The paper's closed form for this array compared with the analysis
+        (:class:`~granstress.periodic.closedforms.ClosedFormComparison`)."""
+        self._need()
+        return self._block("closed_form")
+
+    @cached_property
+    def measured_forces(self) -> Any:
+        """The contact forces the array carries against its self-stresses
+        (:class:`~granstress.periodic.forces.MeasuredForces`), an
+        :class:`~granstress.periodic.forces.IncompleteForces` when only some contacts
+        carry one, None without forces."""
+        self._need()
+        return self._block("measured_forces")
+
+    # ------------------------------------------------------------------ display
+    def __repr__(self) -> str:
+        a = self.array
+        head = (
+            f"<PeriodicAnalysis {a.dimension}D, {a.n_grains} grains, {a.n_contacts} contacts"
+        )
+        if not self._done:
+            return head + ", not computed>"
+        gaps = [d.gap_ratio for d in self.rank_decisions if d.gap_ratio is not None]
+        gap = f", smallest gap ratio {min(gaps):.1e}" if gaps else ""
+        unclear = sum(1 for d in self.rank_decisions if not d.clear)
+        warn = f", {unclear} unclear rank decision(s)" if unclear else ""
+        rays = ""
+        if a.dimension == 2 and self.characteristics is not None:
+            ang = ", ".join(f"{x:.1f}" for x in self.characteristics.angles_deg)
+            rays = f", rays at [{ang}] deg"
+        return (
+            f"{head}: class {self.class_}, {self.self_stresses} self-stress(es), "
+            f"{self.zero_modes} zero mode(s), stress dimension {self.stress_dimension}"
+            f"{rays}{gap}{warn}>"
+        )
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """Draw the contact network of the cell with the measured forces (line widths)
+        and the characteristic rays (:func:`granstress.plot.plot_analysis`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Draw here (default: a new figure, no pyplot state).
+        **kwargs
+            Passed to :func:`granstress.plot.arrays.plot_analysis`.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
+        # The plot layer sits above this one; it is looked up by name when drawing.
+        import importlib
+
+        return importlib.import_module("granstress.plot.arrays").plot_analysis(
+            self, ax=ax, **kwargs
+        )
+
+    def _repr_png_(self) -> bytes | None:
+        """The network picture of :meth:`plot`, for notebooks (2D arrays)."""
+        if self.array.dimension != 2 or not self._done:
+            return None
+        import importlib
+
+        return importlib.import_module("granstress.plot.arrays").png(self.plot())
+
     # ------------------------------------------------------------------ output
-    def to_dict(self) -> dict:
-        """The contract fields of ``analyze --json`` and more (JSON-ready)."""
+    def to_dict(self, blocks: bool = True) -> dict:
+        """The contract fields of ``analyze --json`` and more (JSON-ready, through
+        :func:`granstress.core.serialize.to_jsonable`: non-finite numbers are None).
+
+        Parameters
+        ----------
+        blocks : bool
+            Include the ``closed_form`` block and, when the array carries forces, the
+            ``measured_forces`` block (as ``analyze --json`` does); False gives the
+            analysis alone.
+
+        Returns
+        -------
+        dict
+            The fields of ``docs/format.md`` (``analyze --json``) but ``bloch_scan``.
+        """
         self._need()
         a = self.array
         out = {
@@ -425,7 +563,9 @@ class PeriodicAnalysis:
             "class": self.class_,
             "allowed_stresses": self.allowed_stresses.tolist(),
             "constitutive_equations": self.constitutive_equations.tolist(),
-            "characteristic_directions": self.rays.tolist() if a.dimension == 2 else [],
+            "characteristic_directions": (
+                self.characteristic_directions.tolist() if a.dimension == 2 else []
+            ),
             # extensions
             "spheres": int(np.count_nonzero(a.is_sphere)),
             "rank": self.rank,
@@ -442,11 +582,18 @@ class PeriodicAnalysis:
         if ch is not None:
             out["ray_angles_deg"] = ch.angles_deg.tolist()
             out["hyperbolic"] = ch.hyperbolic
-            out["complex_characteristics"] = ch.complex_roots
+            out["complex_characteristics"] = ch.complex_characteristics
         form = self.characteristic_form
         if form is not None:
-            out["characteristic_form"] = form
-        return out
+            out["characteristic_form"] = form.to_dict()
+        if blocks:
+            cf = self.closed_form
+            if cf is not None:
+                out["closed_form"] = cf.to_dict()
+            mf = self.measured_forces
+            if mf is not None:
+                out["measured_forces"] = mf.to_dict()
+        return to_jsonable(out)
 
 
 # ---------------------------------------------------------------------- cache
@@ -466,7 +613,7 @@ _RECENT: deque[PeriodicAnalysis] = deque(maxlen=RECENT)
 
 
 def analyze(
-    array: PeriodicArray,
+    array: ArrayLike,
     rtol: float = RANK_RTOL,
     solver: str = "auto",
     progress: Progress | None = None,
@@ -475,8 +622,9 @@ def analyze(
 
     Parameters
     ----------
-    array : PeriodicArray
-        The array.
+    array : PeriodicArray, ImportResult, JamResult, str or path-like
+        The array, or what stands for one (:func:`granstress.model.inputs.as_array`:
+        an import or jam result, the path of an array or simulation file).
     rtol : float
         Relative tolerance of every rank decision.
     solver : {"auto", "dense", "sparse"}
@@ -499,6 +647,7 @@ def analyze(
     :data:`RECENT` analyses computed; it is forgotten when its array is
     garbage-collected. :func:`clear_cache` forgets everything.
     """
+    array = as_array(array)
     key = (float(rtol), solver)
     per_array = _CACHE.setdefault(array, {})
     ref = per_array.get(key)

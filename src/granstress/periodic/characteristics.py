@@ -14,16 +14,31 @@ the problem (partly) elliptic.
 
 Numerical rule: a root ``s`` of the binary form in a chart is taken as real when
 ``|Im s| <= REAL_ROOT_TOL * (1 + |s|)``.
+
+The type of a 2D law (hyperbolic, elliptic, partly elliptic, parabolic) is decided
+in one place, :attr:`Characteristics2D.type`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from itertools import combinations_with_replacement
+from typing import Any
 
 import numpy as np
 
 from granstress.core.linalg import sym_basis
+
+__all__ = [
+    "REAL_ROOT_TOL",
+    "CharacteristicForm",
+    "Characteristics2D",
+    "characteristic_det",
+    "characteristic_form",
+    "characteristics_2d",
+    "continuum_operator",
+]
 
 #: Tolerance for deciding that a root of the characteristic form is real.
 REAL_ROOT_TOL = 1e-6
@@ -56,7 +71,7 @@ def characteristic_det(k: np.ndarray, N: np.ndarray, T: np.ndarray, d: int) -> f
     return float(np.linalg.det(Q))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Characteristics2D:
     """Characteristic directions of a 2D law.
 
@@ -69,9 +84,11 @@ class Characteristics2D:
     wavevectors : ndarray (r, 2)
         Unit real characteristic wavevectors.
     rays : ndarray (r, 2)
-        Unit ray directions t (perpendicular to the wavevectors), angle in [0, pi).
-    complex_roots : int
-        Number of non-real roots (elliptic part).
+        Unit ray directions t (perpendicular to the wavevectors), angle in [0, pi):
+        the ``characteristic_directions`` of the analysis.
+    complex_characteristics : int
+        Number of non-real roots (elliptic part); the ``complex_characteristics`` of
+        ``analyze --json`` (formerly the attribute ``complex_roots``, still readable).
     max_imag : float
         Largest |Im| among the roots accepted as real.
     """
@@ -80,18 +97,71 @@ class Characteristics2D:
     coefficients: np.ndarray
     wavevectors: np.ndarray
     rays: np.ndarray
-    complex_roots: int
+    complex_characteristics: int
     max_imag: float
+
+    @property
+    def complex_roots(self) -> int:
+        """Former name of :attr:`complex_characteristics`."""
+        return self.complex_characteristics
 
     @property
     def hyperbolic(self) -> bool:
         """All roots real and distinct directions present."""
-        return self.complex_roots == 0 and len(self.rays) == self.degree
+        return self.complex_characteristics == 0 and len(self.rays) == self.degree
+
+    @property
+    def type(self) -> str:
+        """``"hyperbolic"`` (every characteristic real and distinct), ``"elliptic"``
+        (none real), ``"partly elliptic"`` (some real, some complex) or ``"parabolic"``
+        (every root real, some repeated)."""
+        n_real = len(self.rays)
+        if self.hyperbolic:
+            return "hyperbolic"
+        if self.complex_characteristics == 0:
+            return "parabolic"
+        return "elliptic" if n_real == 0 else "partly elliptic"
+
+    def describe(self) -> str:
+        """One line: the type and the count of real and complex characteristics."""
+        n_real = len(self.rays)
+        c = self.complex_characteristics
+        kind = self.type
+        if kind == "hyperbolic":
+            return f"hyperbolic: {n_real} real characteristic direction(s)"
+        if kind == "elliptic":
+            return f"elliptic: no real characteristics ({c} complex roots)"
+        if kind == "partly elliptic":
+            return (
+                f"partly elliptic: {n_real} real characteristic direction(s), "
+                f"{c} complex root(s)"
+            )
+        return f"parabolic: {n_real} distinct real direction(s) for degree {self.degree}"
 
     @property
     def angles_deg(self) -> np.ndarray:
         """Ray angles in degrees, in [0, 180)."""
         return np.degrees(np.arctan2(self.rays[:, 1], self.rays[:, 0])) % 180.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the names of ``analyze --json``)."""
+        return {
+            "degree": self.degree,
+            "type": self.type,
+            "hyperbolic": self.hyperbolic,
+            "characteristic_directions": self.rays.tolist(),
+            "ray_angles_deg": self.angles_deg.tolist(),
+            "complex_characteristics": int(self.complex_characteristics),
+            "coefficients": self.coefficients.tolist(),
+            "max_imag": self.max_imag,
+        }
+
+    def __repr__(self) -> str:
+        angles = ", ".join(f"{a:.3f}" for a in self.angles_deg)
+        return (
+            f"<Characteristics2D degree {self.degree}, {self.type}: rays at [{angles}] deg, "
+            f"{self.complex_characteristics} complex>"
+        )
 
 
 def _canonical(t: np.ndarray) -> np.ndarray:
@@ -170,12 +240,77 @@ def monomials(d: int, m: int) -> list[tuple[int, ...]]:
     return out
 
 
-def characteristic_form(N: np.ndarray, T: np.ndarray, d: int, seed: int = 0) -> dict | None:
+@dataclass(frozen=True, eq=False, repr=False)
+class CharacteristicForm(Mapping):
+    """det Q(k) as a homogeneous polynomial in k: the characteristic cone in 3D.
+
+    Reads also as the mapping ``{"degree", "terms", "fit_residual"}`` of
+    ``analyze --json`` (``form["terms"]``, ``form.get("degree")``).
+
+    Attributes
+    ----------
+    degree : int
+        Degree m = d + (number of differential equations).
+    terms : dict
+        Monomial (``"kx^2 ky"``) -> coefficient, normalised to max |c| = 1; terms
+        below 1e-12 are left out.
+    fit_residual : float
+        Relative residual of the least-squares fit on random unit vectors.
+    dimension : int
+        d.
+    """
+
+    degree: int
+    terms: dict[str, float]
+    fit_residual: float
+    dimension: int = 3
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the ``characteristic_form`` of ``analyze --json``)."""
+        return {"degree": self.degree, "terms": dict(self.terms), "fit_residual": self.fit_residual}
+
+    def __getitem__(self, key: str) -> Any:
+        return self.to_dict()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(("degree", "terms", "fit_residual"))
+
+    def __len__(self) -> int:
+        return 3
+
+    def __call__(self, k: np.ndarray) -> float:
+        """The form at the wavevector ``k`` (shape (d,))."""
+        names = ("kx", "ky", "kz")
+        k = np.asarray(k, dtype=float)
+        total = 0.0
+        for label, c in self.terms.items():
+            v = c
+            for factor in label.split():
+                name, _, power = factor.partition("^")
+                v *= k[names.index(name)] ** (int(power) if power else 1)
+            total += v
+        return float(total)
+
+    def polynomial(self) -> str:
+        """The form as text, ``+0.5000 kx^2 ...`` (``"0"`` when it vanishes)."""
+        return " ".join(f"{c:+.4f} {m}" for m, c in self.terms.items()) or "0"
+
+    def __repr__(self) -> str:
+        return (
+            f"<CharacteristicForm degree {self.degree}, {len(self.terms)} terms, "
+            f"fit residual {self.fit_residual:.1e}>"
+        )
+
+
+def characteristic_form(
+    N: np.ndarray, T: np.ndarray, d: int, seed: int = 0
+) -> CharacteristicForm | None:
     """Coefficients of det Q(k) as a homogeneous polynomial (3D cone; 2D too).
 
-    Returns a dict ``{"degree": m, "terms": {"kx^a ky^b kz^c": coeff}}`` with the
-    coefficients normalised to max |c| = 1, fitted by least squares on random unit
-    vectors (seeded) together with the relative fit residual.
+    Returns a :class:`CharacteristicForm` (``degree`` m, ``terms``
+    ``{"kx^a ky^b kz^c": coeff}`` with the coefficients normalised to max |c| = 1,
+    fitted by least squares on random unit vectors (seeded), and the relative fit
+    residual); None when force balance and the law do not form a square system.
     """
     D = d * (d + 1) // 2
     nN, nT = len(N), len(T)
@@ -199,4 +334,4 @@ def characteristic_form(N: np.ndarray, T: np.ndarray, d: int, seed: int = 0) -> 
         if abs(cval) > 1e-12:
             label = " ".join(f"{names[i]}^{p}" if p > 1 else names[i] for i, p in enumerate(e) if p)
             terms[label] = float(cval)
-    return {"degree": m, "terms": terms, "fit_residual": resid}
+    return CharacteristicForm(m, terms, resid, d)

@@ -32,6 +32,7 @@ Laws:
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from itertools import combinations
 from typing import Any
@@ -42,10 +43,14 @@ from granstress.core.errors import InputError
 from granstress.core.linalg import RANK_RTOL, from_mandel, orth, to_mandel
 from granstress.model.array import PeriodicArray
 from granstress.model.generators import intracell_displacement
+from granstress.periodic import analysis as _analysis
 
 __all__ = [
+    "PAPER_EQUATIONS",
+    "ClosedFormComparison",
     "chirality",
     "closed_form_report",
+    "compare_closed_form",
     "cubic_law",
     "cubic_supported_stresses",
     "detect_kind",
@@ -747,7 +752,147 @@ def _not_applicable(out: dict, why: str) -> dict:
     return out
 
 
-def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL, analysis: Any = None) -> dict:
+#: The fields of :class:`ClosedFormComparison` in the order of ``analyze --json``.
+_FIELDS = (
+    "kind",
+    "engine_class",
+    "engine_stress_dimension",
+    "engine_equations",
+    "engine_differential_equations",
+    "paper_equation",
+    "equations",
+    "rank",
+    "expected_rank",
+    "distance",
+    "agrees",
+    "applies",
+    "note",
+)
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class ClosedFormComparison(Mapping):
+    """The paper's closed form for one array compared with the engine.
+
+    Reads also as the mapping of ``analyze --json``'s ``closed_form`` block
+    (``cmp["distance"]``, ``cmp.get("kind")``); the fields are those of
+    ``docs/format.md``.
+
+    Attributes
+    ----------
+    kind : str or None
+        ``"triangular"``, ``"fcc"``, ``"cubic"``, ``"honeycomb"``, ``"diamond"`` or
+        None (no closed form applies).
+    engine_class : str
+    engine_stress_dimension : int
+    engine_equations : list or None
+        The engine's constitutive equations N (d x d lists).
+    engine_differential_equations : int or None
+        How many differential equations the engine finds.
+    paper_equation : str or None
+        The paper's closed form, in words.
+    equations : list
+        The closed form's equations (d x d lists).
+    rank : int
+        Their rank.
+    expected_rank : int or None
+        What the paper's counting gives.
+    distance : float or None
+        :func:`subspace_distance` between the closed form and the engine's N.
+    agrees : bool or None
+        ``distance < 1e-8``.
+    applies : bool
+        Whether a closed form was compared.
+    note : str
+        Plain language.
+    extras : dict
+        Kind-specific numbers (``chirality``, ``c``, ``paper_scaling``, ...).
+    """
+
+    kind: str | None
+    engine_class: str
+    engine_stress_dimension: int
+    engine_equations: list | None
+    engine_differential_equations: int | None
+    paper_equation: str | None
+    equations: list
+    rank: int
+    expected_rank: int | None
+    distance: float | None
+    agrees: bool | None
+    applies: bool
+    note: str
+    extras: dict[str, Any]
+
+    @classmethod
+    def _from_dict(cls, out: dict) -> ClosedFormComparison:
+        extras = {k: v for k, v in out.items() if k not in _FIELDS}
+        return cls(**{k: out[k] for k in _FIELDS}, extras=extras)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the ``closed_form`` block of ``analyze --json``)."""
+        out = {k: getattr(self, k) for k in _FIELDS}
+        out.update(self.extras)
+        return out
+
+    def __getitem__(self, key: str) -> Any:
+        if key in _FIELDS:
+            return getattr(self, key)
+        return self.extras[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter((*_FIELDS, *self.extras))
+
+    def __len__(self) -> int:
+        return len(_FIELDS) + len(self.extras)
+
+    def __repr__(self) -> str:
+        if not self.applies:
+            return f"<ClosedFormComparison {self.kind}: does not apply>"
+        return (
+            f"<ClosedFormComparison {self.kind}: rank {self.rank} "
+            f"(paper {self.expected_rank}), distance {self.distance:.1e}, "
+            f"{'agrees' if self.agrees else 'differs'}>"
+        )
+
+    def notes(self) -> list[str]:
+        """Plain-language lines comparing the closed form with the engine (empty when
+        no closed form applies)."""
+        if self.kind is None:
+            return []
+        lines = [f"closed form ({self.kind}, {self.paper_equation}): {self.note}"]
+        if self.distance is not None:
+            lines.append(
+                f"closed form rank {self.rank} (paper's count {self.expected_rank}), "
+                f"subspace distance to the engine's N: {self.distance:.1e}"
+            )
+        return lines
+
+
+def compare_closed_form(
+    array: PeriodicArray, rtol: float = RANK_RTOL, analysis: Any = None
+) -> ClosedFormComparison:
+    """Compare the paper's closed form for this array with the engine (see
+    :func:`closed_form_report`).
+
+    Parameters
+    ----------
+    array : PeriodicArray
+    rtol : float
+        Rank tolerance for the engine and for the closed form's rank.
+    analysis : PeriodicAnalysis, optional
+        The engine's analysis of ``array`` with this ``rtol``.
+
+    Returns
+    -------
+    ClosedFormComparison
+    """
+    return ClosedFormComparison._from_dict(_report(array, rtol, analysis))
+
+
+def closed_form_report(
+    array: PeriodicArray, rtol: float = RANK_RTOL, analysis: Any = None
+) -> ClosedFormComparison:
     """Compare the paper's closed form for this array with the engine.
 
     The closed forms are an extra: when none applies, or the one that seems to apply
@@ -766,7 +911,8 @@ def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL, analysis: 
 
     Returns
     -------
-    dict
+    ClosedFormComparison
+        A typed result that reads as the mapping of ``analyze --json``:
         ``kind``, ``applies``, ``paper_equation``, ``equations`` (list of d x d lists),
         ``rank``, ``expected_rank`` (what the paper's counting gives),
         ``engine_class``, ``engine_stress_dimension``, ``engine_equations``,
@@ -774,9 +920,11 @@ def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL, analysis: 
         between the closed form and the engine's N), ``agrees`` (distance < 1e-8),
         ``note`` (plain language) and kind-specific extras (``docs/format.md``).
     """
-    from granstress.periodic.analysis import analyze
+    return compare_closed_form(array, rtol, analysis)
 
-    an = analysis if analysis is not None else analyze(array, rtol)
+
+def _report(array: PeriodicArray, rtol: float, analysis: Any) -> dict:
+    an = analysis if analysis is not None else _analysis.analyze(array, rtol)
     square = an.class_ not in ("hyperstatic", "hypostatic")
     try:
         kind = detect_kind(array)
@@ -815,3 +963,12 @@ def closed_form_report(array: PeriodicArray, rtol: float = RANK_RTOL, analysis: 
         **form.extra,
     )
     return out
+
+
+def _closed_form_of(analysis: Any) -> ClosedFormComparison:
+    return compare_closed_form(analysis.input_array, analysis.rtol, analysis)
+
+
+# PeriodicAnalysis.closed_form is computed here (this module imports the analysis,
+# never the other way round); granstress.periodic imports this module.
+_analysis.register_block("closed_form", _closed_form_of)

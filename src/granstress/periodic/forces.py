@@ -46,10 +46,17 @@ import numpy as np
 from granstress.core.errors import InputError
 from granstress.core.linalg import RANK_RTOL, to_mandel
 from granstress.model.array import PeriodicArray
+from granstress.periodic import analysis as _analysis
 from granstress.periodic.analysis import PeriodicAnalysis, analyze
 from granstress.periodic.equilibrium import EquilibriumOperator
 
-__all__ = ["MeasuredForces", "force_vector", "measured_forces"]
+__all__ = [
+    "IncompleteForces",
+    "MeasuredForces",
+    "force_vector",
+    "forces_of",
+    "measured_forces",
+]
 
 
 def force_vector(array: PeriodicArray, forces) -> np.ndarray:
@@ -189,9 +196,11 @@ class MeasuredForces:
     stress_fit_residual: float | None
     solver: str
     rtol: float
+    contacts: int | None = None
 
     def to_dict(self, per_contact: bool = False) -> dict:
-        """JSON-ready summary (``docs/format.md``, ``measured_forces``).
+        """JSON-ready summary (``docs/format.md``, ``measured_forces``): the
+        ``measured_forces`` block of ``analyze --json``.
 
         Parameters
         ----------
@@ -200,6 +209,9 @@ class MeasuredForces:
             ``predicted_forces``), one number per unknown.
         """
         out = {
+            "complete": True,
+            "given": self.contacts,
+            "contacts": self.contacts,
             "mean_force": self.mean_force,
             "force_balance_residual": self.residual,
             "residual_force": self.residual_force,
@@ -220,6 +232,82 @@ class MeasuredForces:
             out["forces"] = self.forces.tolist()
             out["predicted_forces"] = None if self.predicted is None else self.predicted.tolist()
         return out
+
+
+    def __repr__(self) -> str:
+        pred = (
+            f"prediction deviation {self.prediction_deviation:.2e}"
+            if self.prediction_deviation is not None
+            else "no unique prediction"
+        )
+        return (
+            f"<MeasuredForces {self.contacts} contacts, pressure {self.pressure:.4g}, "
+            f"residual {self.residual:.1e}, outside self-stresses "
+            f"{self.outside_self_stresses:.1e}, {pred}>"
+        )
+
+
+@dataclass(frozen=True)
+class IncompleteForces:
+    """Forces given on some contacts only: nothing is compared.
+
+    Attributes
+    ----------
+    given : int
+        Contacts with a measured force.
+    contacts : int
+        Contacts per cell.
+    """
+
+    given: int
+    contacts: int
+
+    @property
+    def complete(self) -> bool:
+        """Always False."""
+        return False
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (``complete`` false, ``given``, ``contacts``)."""
+        return {"complete": False, "given": self.given, "contacts": self.contacts}
+
+
+def forces_of(analysis: PeriodicAnalysis) -> MeasuredForces | IncompleteForces | None:
+    """The measured forces of the analysed array compared with its self-stresses.
+
+    The one path from an analysis to its ``measured_forces`` block
+    (:attr:`PeriodicAnalysis.measured_forces
+    <granstress.periodic.analysis.PeriodicAnalysis.measured_forces>`, ``analyze
+    --json``): the forces the array carries, with the analysis' own self-stress basis.
+
+    Parameters
+    ----------
+    analysis : PeriodicAnalysis
+        A computed analysis.
+
+    Returns
+    -------
+    MeasuredForces, IncompleteForces or None
+        None when the array carries no forces; :class:`IncompleteForces` when only
+        some contacts carry one.
+    """
+    array = analysis.input_array
+    f = getattr(array, "forces", None)
+    if f is None:
+        return None
+    f = np.asarray(f, dtype=float)
+    given = int(np.count_nonzero(~np.isnan(f.reshape(len(f), -1)).any(axis=1)))
+    if given < array.n_contacts:
+        return IncompleteForces(given, array.n_contacts)
+    return measured_forces(
+        array, f, rtol=analysis.rtol, solver=analysis.solver, analysis=analysis
+    )
+
+
+# PeriodicAnalysis.measured_forces is computed here (this module imports the analysis,
+# never the other way round); granstress.periodic imports this module, so the hook
+# is in place before any analysis exists.
+_analysis.register_block("measured_forces", forces_of)
 
 
 def _per_contact_norm(array: PeriodicArray, v: np.ndarray) -> np.ndarray:
@@ -350,6 +438,7 @@ def measured_forces(
         stress_fit_residual=fit,
         solver="sparse" if getattr(an, "sparse", False) else "dense",
         rtol=float(rtol),
+        contacts=int(array.n_contacts),
     )
 
 
@@ -406,4 +495,5 @@ def _stiffness_result(
         stress_fit_residual=None,
         solver="stiffness",
         rtol=float(rtol),
+        contacts=int(array.n_contacts),
     )

@@ -14,7 +14,23 @@ from granstress.transmission.slabresponse import CutProfile, SlabResponse, Strea
 from granstress.transmission.solvers import solve, stream
 from granstress.transmission.stability import LayerChoice, stable_layer
 
+
+def _present(module: str) -> bool:
+    """Whether a module of this package is installed (checked without importing it)."""
+    import os
+
+    base = os.path.join(os.path.dirname(__file__), module.rpartition(".")[2])
+    return os.path.exists(base + ".py") or os.path.exists(os.path.join(base, "__init__.py"))
+
+
+#: Public names imported on first use: name -> ``"module"`` or ``"module:name"``.
+_LAZY = {
+    "modes": "granstress.transmission.modes",
+}
+_LAZY = {k: v for k, v in _LAZY.items() if _present(v.partition(":")[0])}
+
 __all__ = [
+    *_LAZY,
     "CutProfile",
     "LayerChoice",
     "Law",
@@ -33,3 +49,19 @@ __all__ = [
     "stable_layer",
     "stream",
 ]
+
+
+def __getattr__(name: str):  # noqa: ANN202 (PEP 562: imported on first use)
+    target = _LAZY.get(name)
+    if target is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    module, _, attr = target.partition(":")
+    value = getattr(importlib.import_module(module), attr or name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():  # noqa: ANN202
+    return sorted(set(globals()) | set(_LAZY))

@@ -31,6 +31,7 @@ import numpy as np
 from granstress.core.errors import InputError
 from granstress.core.estimates import Estimate, check_fits
 from granstress.model.array import PeriodicArray
+from granstress.model.inputs import as_array
 from granstress.model.scale import UNIT_RANGE, normalise
 from granstress.periodic.analysis import analyze
 from granstress.transmission.loads import Load
@@ -351,7 +352,8 @@ def respond(
 
     Parameters
     ----------
-    array : PeriodicArray
+    array : PeriodicArray, ImportResult, JamResult, str or path-like
+        The array, or what stands for one (:func:`granstress.model.inputs.as_array`).
     width : int or sequence of int
         Cells along the layer vector(s).
     depth : int
@@ -399,6 +401,7 @@ def respond(
         When the slab is singular or ill-conditioned and ``singular="raise"``.
     """
     t_start = time.perf_counter()
+    array = as_array(array)
     timings: dict[str, float] = {}
     if depths is not None and not stream_depths:
         raise InputError("depths", "only with --stream")
