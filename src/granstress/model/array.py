@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -657,6 +658,53 @@ class PeriodicArray:
                 stiffness=None if self.stiffness is None else np.tile(self.stiffness, (det, 1)),
             ),
         )
+
+    # ------------------------------------------------------------------ display
+    def __repr__(self) -> str:
+        d = self.dimension
+        spheres = int(np.count_nonzero(self.is_sphere))
+        rough = int(np.count_nonzero(self.friction))
+        kinds = []
+        if spheres:
+            kinds.append(f"{spheres} sphere(s)" if d == 3 else f"{spheres} disk(s)")
+        if rough:
+            kinds.append(f"{rough} rough contact(s)")
+        extra = f" ({', '.join(kinds)})" if kinds else ""
+        forces = ", with forces" if self.forces is not None else ""
+        desc = f": {self.description[:60]}" if self.description else ""
+        return (
+            f"<PeriodicArray {d}D, {self.n_grains} grains, {self.n_contacts} contacts{extra}, "
+            f"z = {self.coordination:.4g} (z_m {self.minimal_coordination:.4g}), "
+            f"{self.n_unknowns} unknowns / {self.n_equations} equations{forces}{desc}>"
+        )
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """Draw the contact network of the cell (2D), measured forces as line widths.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Draw here (default: a new figure, no pyplot state).
+        **kwargs
+            Passed to :func:`granstress.plot.arrays.plot_array` (``forces``, ``rays``,
+            ``grains``, ``title``).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
+        # The plot layer sits above this one; it is looked up by name when drawing.
+        import importlib
+
+        return importlib.import_module("granstress.plot.arrays").plot_array(self, ax=ax, **kwargs)
+
+    def _repr_png_(self) -> bytes | None:
+        """The network picture of :meth:`plot`, for notebooks (2D arrays)."""
+        if self.dimension != 2:
+            return None
+        import importlib
+
+        return importlib.import_module("granstress.plot.arrays").png(self.plot())
 
 
 def _cross_norm(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -1,4 +1,9 @@
-"""The force network of a 2D slab response and its transmitted-force profiles."""
+"""The force network of a 2D slab response and its transmitted-force profiles.
+
+:func:`plot_network` also draws what a user has before any slab: an array, an
+import or jam result, or an analysis (the contact network of one cell,
+:mod:`granstress.plot.arrays`).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +14,9 @@ from typing import Any
 import numpy as np
 
 from granstress.core.errors import InputError
+from granstress.model.array import PeriodicArray
+from granstress.periodic.analysis import PeriodicAnalysis
+from granstress.plot.arrays import plot_analysis, plot_array
 from granstress.transmission.rays import Ray, dot_last, wrap_lateral
 from granstress.transmission.slabresponse import SlabResponse
 
@@ -202,7 +210,7 @@ def _draw_profiles(profile_ax: Any, resp: SlabResponse, x0: float, depths: int) 
 
 
 def plot_network(
-    resp: SlabResponse,
+    resp: SlabResponse | PeriodicArray | PeriodicAnalysis | Any,
     ax: Any = None,
     predicted: Sequence[Ray] | bool | None = True,
     measured: bool = True,
@@ -223,10 +231,17 @@ def plot_network(
     load-direction component of the transmitted force at a few depths is plotted
     against the lateral position.
 
+    Given an array (or an import or jam result, a path: anything
+    :func:`granstress.model.inputs.as_array` takes) or an analysis instead of a slab
+    response, draws the contact network of one cell
+    (:func:`~granstress.plot.arrays.plot_array`,
+    :func:`~granstress.plot.arrays.plot_analysis`: measured forces as line widths, the
+    analysis' rays dashed); the slab options do not apply then.
+
     Parameters
     ----------
-    resp : SlabResponse
-        A solved 2D slab.
+    resp : SlabResponse, PeriodicArray, PeriodicAnalysis, ImportResult or JamResult
+        A solved 2D slab, or what stands for an array.
     ax : matplotlib Axes, optional
         Axes of the network; default a new two-panel figure (Agg canvas, no pyplot).
     predicted : sequence of Ray or bool
@@ -252,8 +267,14 @@ def plot_network(
     Raises
     ------
     InputError
-        For a 3D slab.
+        For a 3D slab or array.
     """
+    if isinstance(resp, PeriodicAnalysis):
+        return plot_analysis(resp, ax=ax)
+    if not isinstance(resp, SlabResponse):
+        from granstress.model.inputs import as_array
+
+        return plot_array(as_array(resp, what="resp"), ax=ax)
     s = resp.slab
     if s.dimension != 2:
         raise InputError("plot", "plot_network draws 2D slabs")
