@@ -62,6 +62,7 @@ COMMANDS = (
     ("export", "export"),
     ("jam", "jam"),
     ("respond", "respond"),
+    ("elastic", "elastic"),
     ("modes", "modes"),
     ("ensemble", "ensemble"),
     ("reproduce", "reproduce"),

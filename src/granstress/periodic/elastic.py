@@ -497,7 +497,7 @@ def elastic(
     n = l / r[:, None]
     f = sysm.forces
     stress = -np.einsum("c,ci,cj->ij", f, n, l) / V
-    stress = 0.5 * (stress + stress.T)
+    stress = 0.5 * (stress + stress.T) + 0.0
     net = np.zeros((N, d))
     np.add.at(net, array.between[:, 0], -f[:, None] * n)
     np.add.at(net, array.between[:, 1], f[:, None] * n)
