@@ -8,6 +8,7 @@ hide an upward dependency or a cycle.
 from __future__ import annotations
 
 import ast
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -39,12 +40,12 @@ def modules() -> dict[str, Path]:
     return {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
 
 
-def imported(path: Path, name: str) -> set[str]:
+def imported(path: Path, name: str, known: frozenset[str] | None = None) -> set[str]:
     """Every granstress module that the module ``name`` at ``path`` imports."""
     is_pkg = path.name == "__init__.py"
     package = name if is_pkg else name.rpartition(".")[0]
     out: set[str] = set()
-    known = modules()
+    known = frozenset(modules()) if known is None else known
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
         if isinstance(node, ast.Import):
             out.update(a.name for a in node.names if a.name.split(".")[0] == "granstress")
@@ -57,7 +58,7 @@ def imported(path: Path, name: str) -> set[str]:
                 mod = node.module or ""
             if mod.split(".")[0] != "granstress":
                 continue
-            subs = {f"{mod}.{a.name}" for a in node.names} & known.keys()
+            subs = {f"{mod}.{a.name}" for a in node.names} & known
             # ``from granstress.periodic import analysis`` imports that module; any
             # other name comes from ``mod`` itself
             out.update(subs)
@@ -78,9 +79,14 @@ def layer_of(module: str) -> int | None:
     return None
 
 
-def graph() -> dict[str, set[str]]:
-    known = modules()
-    return {n: {m for m in imported(p, n) if m in known} for n, p in known.items()}
+@cache
+def graph() -> dict[str, frozenset[str]]:
+    """The import graph of the package, built once per test session (every test of this
+    file reads the same one)."""
+    known = frozenset(modules())
+    return {
+        n: frozenset(m for m in imported(p, n, known) if m in known) for n, p in modules().items()
+    }
 
 
 def test_every_module_belongs_to_a_layer():

@@ -158,3 +158,21 @@ def test_cluster_of_small_singular_values_larger_than_the_block():
     assert dec.rank == n - 2
     assert dec.smallest_kept == pytest.approx(1e-10, rel=1e-2)
     assert dec.clear
+
+
+def test_span_distance_is_the_sine_of_the_largest_principal_angle_and_scale_free():
+    from granstress.core.linalg import span_distance
+
+    a = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    # the same plane from other (and much smaller) vectors
+    d, da, db = span_distance(a, 1e-6 * np.array([[1.0, 1.0, 0.0], [1.0, -1.0, 0.0]]))
+    assert d < 1e-14 and da.rank == db.rank == 2 and da.clear and db.clear
+    # a line tilted by an angle theta out of the plane: sin(theta)
+    theta = 1e-3
+    c = np.array([[np.cos(theta), 0.0, np.sin(theta)]])
+    assert span_distance(a[:1], c)[0] == pytest.approx(np.sin(theta), rel=1e-9)
+    # different dimensions, and empty spans
+    assert span_distance(a, a[:1])[0] == 1.0
+    assert span_distance(np.zeros((0, 3)), np.zeros((0, 3)))[0] == 0.0
+    # a vector at round-off relative to the others does not add a dimension
+    assert span_distance(np.vstack([a, [0.0, 0.0, 1e-12]]), a)[0] < 1e-12
