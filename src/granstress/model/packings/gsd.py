@@ -5,7 +5,9 @@ vectors are ``a1 = (Lx, 0, 0)``, ``a2 = (xy Ly, Ly, 0)``,
 ``a3 = (xz Lz, yz Lz, Lz)``, the box centred on the origin. A 2D frame
 (``configuration.dimensions = 2``, ``Lz = 0``) gives a 2D packing. The radii are
 half the particle diameters; the ids are the particle indices (HOOMD's tags).
-HOOMD boxes are always periodic.
+HOOMD boxes are always periodic. A 2D frame whose particles are not all in the
+plane z = 0 (within :data:`~granstress.model.packings.raw.FLAT_RTOL` of the box
+size) is refused: it is not the 2D packing it claims to be.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import os
 import numpy as np
 
 from granstress.core.errors import InputError
-from granstress.model.packings.raw import RawPacking
+from granstress.model.packings.raw import FLAT_RTOL, RawPacking
 
 __all__ = ["box_vectors", "read_gsd"]
 
@@ -78,9 +80,31 @@ def read_gsd(path: str | os.PathLike[str], frame: int | None = None) -> RawPacki
         raise InputError("file", f"frame {k} has no particles")
     if box is None:
         raise InputError("box", "the frame has no box")
-    L = box_vectors(box)
+    if pos.ndim != 2 or pos.shape[1] != 3:
+        raise InputError("position", f"frame {k}: positions must be N x 3, got shape {pos.shape}")
+    try:
+        L = box_vectors(box)
+    except (TypeError, ValueError):
+        raise InputError("box", f"frame {k}: the box must be 6 numbers, got {box!r}") from None
+    if not np.all(np.isfinite(L)):
+        raise InputError("box", f"frame {k}: the box must be finite numbers, got {list(box)}")
     radii = 0.5 * (np.ones(N) if diam is None else np.asarray(diam, dtype=float))
+    if radii.shape != (N,):
+        raise InputError("diameter", f"frame {k}: needs one diameter per particle ({N})")
+    if dims not in (2, 3):
+        raise InputError("dimensions", f"frame {k}: must be 2 or 3, got {dims}")
     if dims == 2:
+        # a 2D frame: every z is 0 (HOOMD keeps 2D particles in the plane z = 0)
+        z = pos[:, 2]
+        scale = max(float(np.abs(L).max()), 1e-300)
+        far = np.flatnonzero(~(np.abs(z) <= FLAT_RTOL * scale))
+        if far.size:
+            raise InputError(
+                "position",
+                f"frame {k} is 2D (configuration.dimensions = 2) but particle {int(far[0])} "
+                f"has z = {float(z[far[0]])!r} ({far.size} of {N} particles off the plane "
+                "z = 0)",
+            )
         L2 = L[:2, :2]
         return RawPacking(
             lattice=L2,

@@ -39,6 +39,7 @@ Contacts (``dump local``)
 from __future__ import annotations
 
 import io
+import math
 import os
 import warnings
 from dataclasses import dataclass
@@ -61,6 +62,10 @@ __all__ = [
 #: Relative tolerance between a ``dump local`` distance and the distance of the
 #: nearest image of the two centres (dumps are often written with 6 digits).
 DISTANCE_RTOL = 1e-4
+
+#: Largest image flag of a data file accepted (LAMMPS stores image flags in 10 bits
+#: per axis by default, 21 with ``-DLAMMPS_BIGBIG``: at most 2^20 in magnitude).
+MAX_IMAGE = 2**20
 
 _POSITION_SETS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
 
@@ -95,8 +100,10 @@ def box_from_bounds(header: str, rows: list[list[float]]) -> tuple[np.ndarray, n
     general = "abc" in words
     tilted = "xy" in words
     need = 4 if general else (3 if tilted else 2)
-    if len(rows) != 3 or any(len(r) < need for r in rows):
+    if len(rows) != 3 or any(len(r) != need for r in rows):
         raise InputError("box", f"ITEM: BOX BOUNDS needs 3 lines of {need} numbers")
+    if not all(np.isfinite(v) for r in rows for v in r):
+        raise InputError("box", "the box bounds must be finite numbers")
     if general:
         lattice = np.array([r[:3] for r in rows], dtype=float)
         origin = np.array([r[3] for r in rows], dtype=float)
@@ -116,7 +123,19 @@ def box_from_bounds(header: str, rows: list[list[float]]) -> tuple[np.ndarray, n
 
 
 def _check_periodic(flags: list[str]) -> None:
-    for axis, flag in zip("xyz", flags, strict=False):
+    """Refuse anything but three periodic boundaries (``pp pp pp``).
+
+    A partially periodic box (a wall along one axis, ``pp pp ff``) is refused too:
+    its contacts with the walls are not in the file, so the periodic analysis of
+    such a packing would be that of another packing.
+    """
+    if len(flags) != 3:
+        raise InputError(
+            "box",
+            f"ITEM: BOX BOUNDS must name the boundary of each of the 3 axes (pp pp pp), got "
+            f"{' '.join(flags) or 'none'}",
+        )
+    for axis, flag in zip("xyz", flags, strict=True):
         if flag != "pp":
             raise InputError(
                 "box",
@@ -244,10 +263,16 @@ def _parse_frame(
     while True:
         text = line(k)
         if text.startswith(count_item):
+            tokens = line(k + 1).split()
             try:
-                count = int(line(k + 1).split()[0])
-            except (ValueError, IndexError):
-                raise InputError(f"line {k + 2}", "the count must be an integer") from None
+                count = int(tokens[0]) if len(tokens) == 1 else None
+            except ValueError:
+                count = None
+            if count is None:
+                raise InputError(
+                    f"line {k + 2}",
+                    f"the count must be an integer, got {line(k + 1)[:40]!r}",
+                )
             if count < 0:
                 raise InputError(f"line {k + 2}", "the count must not be negative")
             k += 2
@@ -257,6 +282,8 @@ def _parse_frame(
                 box_rows = [[float(v) for v in line(k + 1 + r).split()] for r in range(3)]
             except ValueError:
                 raise InputError(f"line {k + 2}", "box bounds must be numbers") from None
+            if any(line(k + 1 + r).startswith("ITEM:") for r in range(3)):
+                raise InputError(f"line {k + 2}", "ITEM: BOX BOUNDS needs 3 lines of bounds")
             k += 4
         elif text.startswith(f"ITEM: {kind}"):
             columns = text[len(f"ITEM: {kind}") :].split()
@@ -272,10 +299,21 @@ def _parse_frame(
     if box_header is None:
         raise InputError("file", f"{where} has no ITEM: BOX BOUNDS")
     start = k + 1
-    rows = lines[start : start + count]
-    if len(rows) < count or (next_start is not None and next_start < start + count):
-        got = next((i for i, r in enumerate(rows) if r.startswith("ITEM:")), len(rows))
+    end = len(lines) if next_start is None else next_start
+    if end < start + count:
+        got = next(
+            (i for i, r in enumerate(lines[start:end]) if r.startswith("ITEM:")), end - start
+        )
         raise InputError("file", f"truncated: {where} has {got} of {count} {kind.lower()} lines")
+    rows = lines[start : start + count]
+    extra = next((i for i in range(start + count, end) if lines[i].strip()), None)
+    if extra is not None:
+        more = sum(1 for i in range(start + count, end) if lines[i].strip())
+        raise InputError(
+            f"line {extra + 1}",
+            f"{where} has {more} more {kind.lower()} lines than its count "
+            f"({count + more} lines, {count_item} {count})",
+        )
     return _Frame(timestep, count, box_header, box_rows, columns, rows, start + 1)
 
 
@@ -417,7 +455,7 @@ def read_data(path: str | os.PathLike[str]) -> RawPacking:
                     break
             key = " ".join(words[len(nums) :])
             if key == "atoms":
-                n_atoms = int(nums[0])
+                n_atoms = _count(nums, k + 1)
             elif key:
                 header[key] = nums
         k += 1
@@ -444,9 +482,19 @@ def read_data(path: str | os.PathLike[str]) -> RawPacking:
     while j < len(raw_lines) and not raw_lines[j].strip():
         j += 1
     rows = [r.split("#")[0] for r in raw_lines[j : j + n_atoms]]
+    if n_atoms == 0:
+        raise InputError("file", "the header says 0 atoms")
     if len(rows) < n_atoms or any(not r.strip() or r.strip() in _SECTIONS for r in rows):
         got = next((i for i, r in enumerate(rows) if not r.strip()), len(rows))
         raise InputError("file", f"truncated: the Atoms section has {got} of {n_atoms} atoms")
+    after = j + n_atoms
+    while after < len(raw_lines) and not raw_lines[after].split("#")[0].strip():
+        after += 1
+    if after < len(raw_lines) and raw_lines[after].split("#")[0].strip() not in _SECTIONS:
+        raise InputError(
+            f"line {after + 1}",
+            f"the Atoms section has more lines than the header's {n_atoms} atoms",
+        )
     ncol = len(rows[0].split())
     if ncol not in (7, 10):
         raise InputError(
@@ -459,7 +507,16 @@ def read_data(path: str | os.PathLike[str]) -> RawPacking:
     data = _floats(rows, j + 1, names, want)
     pos = data[:, 2:5]
     if ncol == 10:
-        pos = pos + data[:, 5:8] @ lattice
+        image = data[:, 5:8]
+        bad = ~(np.isfinite(image) & (image == np.rint(image))) | (np.abs(image) > MAX_IMAGE)
+        if bad.any():
+            r, c = (int(v) for v in np.argwhere(bad)[0])
+            raise InputError(
+                f"line {j + 1 + r}",
+                f"image flag {names[7 + c]} must be an integer of at most {MAX_IMAGE} in "
+                f"magnitude, got {rows[r].split()[7 + c]!r}",
+            )
+        pos = pos + image @ lattice
     return RawPacking(
         lattice=lattice,
         origin=origin,
@@ -473,18 +530,37 @@ def read_data(path: str | os.PathLike[str]) -> RawPacking:
     )
 
 
+def _count(nums: list[float], line: int) -> int:
+    """The ``N atoms`` count of a data file's header (line ``line``)."""
+    if len(nums) != 1 or not math.isfinite(nums[0]) or nums[0] != int(nums[0]) or nums[0] < 0:
+        shown = " ".join(repr(v) for v in nums) or "nothing"
+        raise InputError(f"line {line}", f"'N atoms' needs one non-negative integer, got {shown}")
+    return int(nums[0])
+
+
+def _header_numbers(header: dict[str, list[float]], key: str, n: int, default=None) -> list:
+    """The ``n`` numbers of the header line ``key`` (``default`` when it is absent)."""
+    if key not in header:
+        if default is None:
+            raise InputError("box", "the header needs 'xlo xhi' and 'ylo yhi' lines")
+        return default
+    nums = header[key]
+    if len(nums) != n or not all(math.isfinite(v) for v in nums):
+        raise InputError("box", f"the header line '{key}' needs {n} finite numbers, got {nums}")
+    return nums
+
+
 def _data_box(header: dict[str, list[float]]) -> tuple[np.ndarray, np.ndarray]:
     if all(key in header for key in ("avec", "bvec", "cvec")):
-        lattice = np.array([header["avec"], header["bvec"], header["cvec"]], dtype=float)
-        origin = np.array(header.get("abc origin", [0.0, 0.0, 0.0]), dtype=float)
+        lattice = np.array(
+            [_header_numbers(header, key, 3) for key in ("avec", "bvec", "cvec")], dtype=float
+        )
+        origin = np.array(_header_numbers(header, "abc origin", 3, [0.0, 0.0, 0.0]), dtype=float)
         return lattice, origin
-    try:
-        xlo, xhi = header["xlo xhi"][:2]
-        ylo, yhi = header["ylo yhi"][:2]
-        zlo, zhi = header.get("zlo zhi", [-0.5, 0.5])[:2]
-    except (KeyError, ValueError):
-        raise InputError("box", "the header needs 'xlo xhi' and 'ylo yhi' lines") from None
-    xy, xz, yz = header.get("xy xz yz", [0.0, 0.0, 0.0])[:3]
+    xlo, xhi = _header_numbers(header, "xlo xhi", 2)
+    ylo, yhi = _header_numbers(header, "ylo yhi", 2)
+    zlo, zhi = _header_numbers(header, "zlo zhi", 2, [-0.5, 0.5])
+    xy, xz, yz = _header_numbers(header, "xy xz yz", 3, [0.0, 0.0, 0.0])
     lattice = np.array([[xhi - xlo, 0.0, 0.0], [xy, yhi - ylo, 0.0], [xz, yz, zhi - zlo]])
     if not (lattice[0, 0] > 0 and lattice[1, 1] > 0 and lattice[2, 2] > 0):
         raise InputError("box", "every box length (hi - lo) must be positive")
