@@ -13,8 +13,8 @@ import pytest
 from clitools import ENV, granstress_command
 from slabcases import triangular
 
-import granstress.cli.modes as modes_cli
 from granstress.cli import main
+from granstress.cli.common import Progress
 from granstress.core.errors import InputError
 from granstress.core.estimates import (
     Estimate,
@@ -25,6 +25,7 @@ from granstress.core.estimates import (
 )
 from granstress.model.generators import generate
 from granstress.model.io import dumps_array
+from granstress.transmission.modes import estimate_modes
 from granstress.transmission.pointload import estimate_respond
 
 
@@ -118,14 +119,31 @@ def test_a_400_digit_number_is_one_line(capsys, tri_file, option):
 
 def test_modes_estimate_follows_the_pencil_size():
     arr = triangular()
-    small = modes_cli.estimate_modes(arr, 65, (1, 0))
-    skew = modes_cli.estimate_modes(arr, 65, (-1000, 1))
+    small = estimate_modes(arr, 65, (1, 0))
+    skew = estimate_modes(arr, 65, (-1000, 1))
     assert "pencil size 3)" in small.what and skew.seconds > 100 * small.seconds
+
+
+class _Plain:
+    """Standard error that is not a terminal (pytest's capture, looked up when written)."""
+
+    def isatty(self) -> bool:
+        return False
+
+    def write(self, text: str) -> int:
+        import sys
+
+        return sys.stderr.write(text)
+
+    def flush(self) -> None:
+        import sys
+
+        sys.stderr.flush()
 
 
 def test_heartbeat_lines_for_a_slow_sampling(capsys):
     est = Estimate("1000000 wavenumbers", 1e6, 1e4)
-    with modes_cli._Heartbeat(est, enabled=True, every=0.05):
+    with Progress("modes", est, stage="sampling", lead="sampling ", stream=_Plain(), every=0.05):
         time.sleep(0.3)
     err = capsys.readouterr().err.splitlines()
     assert (
@@ -133,7 +151,8 @@ def test_heartbeat_lines_for_a_slow_sampling(capsys):
         == "granstress modes: sampling 1000000 wavenumbers: about 977 KiB and 2.8 h estimated"
     )
     assert len(err) >= 3 and all(ln.startswith("granstress modes: sampling (") for ln in err[1:])
-    with modes_cli._Heartbeat(Estimate("3 wavenumbers", 1.0, 0.01), enabled=True, every=0.05):
+    quick = Estimate("3 wavenumbers", 1.0, 0.01)
+    with Progress("modes", quick, stage="sampling", stream=_Plain(), every=0.05):
         time.sleep(0.1)
     assert capsys.readouterr().err == ""
 

@@ -13,13 +13,19 @@ self-stresses of the backbone (``force_outside_self_stresses``,
 from __future__ import annotations
 
 import argparse
-import math
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from granstress.cli.output import Outputs, check_output_path, write_stdout
+from granstress.cli.common import (
+    Outputs,
+    check_output_path,
+    option_type,
+    parse_float,
+    parse_int,
+    write_stdout,
+)
 from granstress.core.errors import InputError
 from granstress.core.linalg import RANK_RTOL, subspaces
 from granstress.core.serialize import dumps
@@ -115,33 +121,6 @@ def force_outside_self_stresses(array: PeriodicArray, rtol: float = RANK_RTOL) -
     return float(np.linalg.norm(row)) / norm
 
 
-def _gap(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"must be a non-negative length, got {text!r}")
-    return v
-
-
-def _positive(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return v
-
-
-def _frame(text: str) -> int:
-    try:
-        return int(text, 10)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-
-
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``import`` sub-command.
 
@@ -175,7 +154,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--frame",
-        type=_frame,
+        type=option_type(parse_int),
         default=None,
         metavar="K",
         help="frame of a dump or GSD file: 0 the first, negative from the end (default -1, "
@@ -184,7 +163,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument(
         "--box",
         nargs="+",
-        type=float,
+        type=option_type(parse_float),
         default=None,
         metavar="L",
         help="box of a table: d lengths (Lx Ly [Lz]) or the d x d cell vectors, row by row",
@@ -198,7 +177,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--gap",
-        type=_gap,
+        type=option_type(parse_float, low=0.0),
         default=0.0,
         metavar="X",
         help="pairs closer than the sum of their radii plus X touch (default 0)",
@@ -230,7 +209,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--energy-scale",
-        type=_positive,
+        type=option_type(parse_float, positive=True),
         default=1.0,
         metavar="E",
         help="energy scale eps of --law (default 1)",

@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
+import re
 import sys
 from typing import Any
 
+from granstress.cli.common import parse_float, parse_int, parse_ints
 from granstress.core.errors import InputError
 from granstress.model.generators import (
     DIMENSIONS,
@@ -41,16 +42,6 @@ _NAMED = sorted({p.name for ps in PARAMETERS.values() for p in ps} - {"seed"})
 
 def _opt(name: str) -> str:
     return "--" + name.replace("_", "-")
-
-
-def _float(text: str, where: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise InputError(where, f"must be a number, got {text!r}") from None
-    if not math.isfinite(v):
-        raise InputError(where, f"must be finite, got {text!r}")
-    return v
 
 
 def parse_value(spec: Parameter, text: str, dimension: int, where: str) -> Any:
@@ -79,17 +70,16 @@ def parse_value(spec: Parameter, text: str, dimension: int, where: str) -> Any:
     """
     text = text.strip()
     if spec.kind == "float":
-        v = _float(text, where)
+        v = parse_float(text, where)
         if spec.minimum is not None and v < spec.minimum:
             raise InputError(where, f"must be >= {spec.minimum}, got {text}")
         if spec.maximum is not None and v >= spec.maximum:
             raise InputError(where, f"must be < {spec.maximum}, got {text}")
         return v
     if spec.kind == "int":
-        try:
-            v = int(text, 10)
-        except ValueError:
-            raise InputError(where, f"must be an integer, got {text!r}") from None
+        if not re.fullmatch(r"[-+]?\d+", text):
+            raise InputError(where, f"must be an integer, got {text!r}")
+        v = parse_int(text, where)
         if spec.minimum is not None and v < spec.minimum:
             raise InputError(where, f"must be >= {int(spec.minimum)}, got {text}")
         return v
@@ -108,7 +98,7 @@ def parse_value(spec: Parameter, text: str, dimension: int, where: str) -> Any:
             raise InputError(
                 where, f"must be {dimension} comma-separated numbers, got {len(parts)}"
             )
-        return tuple(_float(x, where) for x in parts)
+        return tuple(parse_float(x, where) for x in parts)
     if spec.kind == "matrix":
         if text.startswith("["):
             try:
@@ -124,7 +114,7 @@ def parse_value(spec: Parameter, text: str, dimension: int, where: str) -> Any:
             raise InputError(
                 where, f"must be {dimension} rows of {dimension} numbers ('1,0,0;0,1,0;0,0,1')"
             )
-        return tuple(tuple(_float(x, where) for x in r) for r in rows_t)
+        return tuple(tuple(parse_float(x, where) for x in r) for r in rows_t)
     raise InputError(where, f"unsupported parameter kind {spec.kind!r}")  # pragma: no cover
 
 
@@ -262,12 +252,7 @@ def _cell_options(args: argparse.Namespace, d: int) -> tuple[Any, float | None, 
     else:
         if len(sup) != d:
             raise InputError("--supercell", f"needs {d} integers for a {d}D array, got {len(sup)}")
-        diag = []
-        for text in sup:
-            try:
-                diag.append(int(text, 10))
-            except ValueError:
-                raise InputError("--supercell", f"must be integers, got {text!r}") from None
+        diag = parse_ints(sup, "--supercell")
     try:
         S = supercell_matrix(diag, d)
     except InputError as exc:

@@ -13,15 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
-    return v
+from granstress.cli.common import option_type, parse_int
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -52,7 +44,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the full disorder study (cells to about 10^4 grains; an hour or more)",
     )
     p.add_argument(
-        "--seed", type=_seed, default=2024, metavar="S", help="base random seed (default 2024)"
+        "--seed",
+        type=option_type(parse_int, low=0),
+        default=2024,
+        metavar="S",
+        help="base random seed (default 2024)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress output on stderr")
     p.set_defaults(func=run)

@@ -25,21 +25,26 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from granstress.cli.output import (
-    FIGURE_SUFFIXES,
+from granstress.cli.common import (
+    NEGATIVE_NUMBER,
     Outputs,
+    Progress,
+    add_no_progress,
     check_output_path,
+    check_plot_path,
+    parse_floats,
+    parse_int,
+    parse_ints,
     safe_text,
     write_stdout,
 )
 from granstress.core.errors import GranstressError, InputError, SingularSystemError
-from granstress.core.estimates import Estimate, check_fits, format_seconds
+from granstress.core.estimates import Estimate, check_fits
 from granstress.core.serialize import dumps
 from granstress.model.array import PeriodicArray
 from granstress.model.io import load_array
@@ -88,18 +93,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="write the slab's force network for ParaView/OVITO (.vtu or .vtk): both ends "
         "of every contact, with its force, normal force and tension flag",
     )
-    p.add_argument(
-        "--no-progress", action="store_true", help="no progress output on standard error"
-    )
+    add_no_progress(p)
     p.add_argument("--json", action="store_true", help="print the machine-readable report")
     # negative numbers in exponent notation (--force 0 -1e3) are values, not options
     p._negative_number_matcher = NEGATIVE_NUMBER  # type: ignore[attr-defined]
     p.set_defaults(func=run)
     return p
-
-
-#: What argparse reads as a negative number rather than an option.
-NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
 def _add_slab_options(p: argparse.ArgumentParser) -> None:
@@ -193,32 +192,6 @@ def _add_solver_options(p: argparse.ArgumentParser) -> None:
 
 
 # ---------------------------------------------------------------------- parsing
-def _numbers(values: list[str] | None, field: str, integer: bool) -> list | None:
-    """Parse option values as finite numbers (whole numbers with ``integer``)."""
-    if values is None:
-        return None
-    unparsable = "integers" if integer else "numbers"
-    invalid = "integers" if integer else "finite numbers"
-    out = []
-    for v in values:
-        try:
-            f = float(v)
-        except ValueError:
-            raise InputError(field, f"must be {unparsable}, got {v!r}") from None
-        if not math.isfinite(f) or (integer and f != int(f)):
-            raise InputError(field, f"must be {invalid}, got {v!r}")
-        out.append(int(f) if integer else f)
-    return out
-
-
-def _ints(values: list[str] | None, field: str) -> list[int] | None:
-    return _numbers(values, field, integer=True)
-
-
-def _floats(values: list[str] | None, field: str) -> list[float] | None:
-    return _numbers(values, field, integer=False)
-
-
 def _layer(values: list[int] | None, d: int) -> tuple | None:
     if values is None:
         return None
@@ -229,95 +202,6 @@ def _layer(values: list[int] | None, d: int) -> tuple | None:
     if len(values) != 6:
         raise InputError("layer", "3D layers need two integer vectors: I J K I2 J2 K2")
     return (tuple(values[:3]), tuple(values[3:]))
-
-
-class _Progress:
-    """Progress on standard error: a rich bar on a terminal; otherwise, for a solve
-    expected to be slow, plain lines (the estimate, each stage, and every
-    :data:`HEARTBEAT` seconds the stage, its fraction and the elapsed time)."""
-
-    def __init__(self, estimate: Estimate | None = None, enabled: bool = True) -> None:
-        import threading
-
-        self.bar = None
-        self.task = None
-        self.plain = False
-        self.estimate = estimate
-        self.stage = "starting"
-        self.fraction = 0.0
-        self._t0 = time.perf_counter()
-        self._last = -1.0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        if not enabled:
-            return
-        if sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self.bar = Progress(
-                TextColumn("[bold]{task.description}"),
-                BarColumn(),
-                TextColumn("{task.percentage:>3.0f}%"),
-                TimeElapsedColumn(),
-                console=Console(stderr=True),
-                transient=True,
-            )
-        elif estimate is not None and estimate.slow:
-            self.plain = True
-
-    def __enter__(self) -> _Progress:
-        import threading
-
-        if self.bar is not None:
-            self.bar.start()
-        if self.plain:
-            est = self.estimate
-            self._say(f"{est.what}: {est.describe()} estimated")
-            self._thread = threading.Thread(target=self._beat, daemon=True)
-            self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=1.0)
-        if self.bar is not None:
-            self.bar.stop()
-
-    def _say(self, text: str) -> None:
-        try:
-            print(f"granstress respond: {text}", file=sys.stderr, flush=True)
-        except (OSError, ValueError):
-            pass
-
-    def _line(self) -> None:
-        elapsed = format_seconds(time.perf_counter() - self._t0)
-        done = f"{self.fraction:.0%}, " if self.fraction > 0 else ""
-        self._say(f"{self.stage} ({done}{elapsed} elapsed)")
-
-    def _beat(self) -> None:
-        while not self._stop.wait(HEARTBEAT):
-            self._line()
-
-    def status(self, text: str) -> None:
-        """Show the current stage."""
-        self(text, 0.0)
-
-    def __call__(self, stage: str, fraction: float) -> None:
-        new_stage = stage != self.stage
-        self.stage, self.fraction = stage, float(fraction)
-        if self.plain and new_stage:
-            self._line()
-        if self.bar is None:
-            return
-        if self.task is None:
-            self.task = self.bar.add_task(stage, total=1.0)
-        self.bar.update(self.task, description=stage, completed=fraction)
-
-
-#: Seconds between two plain progress lines.
-HEARTBEAT = 10.0
 
 
 # ---------------------------------------------------------------------- run
@@ -344,23 +228,28 @@ def _grain(value: str, array: PeriodicArray) -> int | str:
         return value
 
 
+#: Largest magnitude of an integer option (sizes beyond it cannot be estimated in floats;
+#: the estimate refuses far smaller slabs).
+BIG = 10**15
+
+
 def _parse(args: argparse.Namespace) -> dict[str, Any]:
     """The numeric option values, checked in the order of the options."""
     auto_layer = args.layer == ["auto"]
     return {
-        "width": _ints(args.width, "width"),
-        "depth": _ints([args.depth], "depth")[0],
+        "width": parse_ints(args.width, "width", low=-BIG, high=BIG),
+        "depth": parse_int(args.depth, "depth", low=-BIG, high=BIG),
         "auto_layer": auto_layer,
-        "layer": None if auto_layer else _ints(args.layer, "layer"),
-        "force": _floats(args.force, "force"),
-        "at": _ints(args.at, "at"),
-        "at_layer": _ints([args.at_layer], "at-layer")[0],
-        "depths": _ints(args.depths, "depths"),
+        "layer": None if auto_layer else parse_ints(args.layer, "layer", low=-BIG, high=BIG),
+        "force": parse_floats(args.force, "force"),
+        "at": parse_ints(args.at, "at", low=-BIG, high=BIG),
+        "at_layer": parse_int(args.at_layer, "at-layer", low=-BIG, high=BIG),
+        "depths": parse_ints(args.depths, "depths", low=-BIG, high=BIG),
     }
 
 
 def _respond(
-    args: argparse.Namespace, o: dict[str, Any], array: PeriodicArray, prog: _Progress
+    args: argparse.Namespace, o: dict[str, Any], array: PeriodicArray, prog: Progress
 ) -> Response:
     """Call :func:`granstress.transmission.respond` with the parsed options."""
     d = array.dimension
@@ -436,8 +325,10 @@ def run(args: argparse.Namespace) -> int:
         0 on success (errors are raised as GranstressError).
     """
     t_start = time.perf_counter()
-    plot_path = None if args.plot is None else check_output_path(args.plot, "plot", FIGURE_SUFFIXES)
-    vtk_path = None if args.vtk is None else check_output_path(args.vtk, "vtk", VTK_SUFFIXES)
+    plot_path = check_plot_path(args.plot, "plot", inputs=(args.file,))
+    vtk_path = (
+        None if args.vtk is None else check_output_path(args.vtk, "vtk", VTK_SUFFIXES, (args.file,))
+    )
     if plot_path is not None and plot_path == vtk_path:
         raise InputError("vtk", "--plot and --vtk name the same file")
     opts = _parse(args)
@@ -452,7 +343,7 @@ def run(args: argparse.Namespace) -> int:
     check_fits(est, "width", hint)
     outputs = Outputs()
     try:
-        with _Progress(est, enabled=not args.no_progress) as prog:
+        with Progress("respond", est, enabled=not args.no_progress) as prog:
             resp = _respond(args, opts, array, prog)
             resp.timings = {"read": t_read, **resp.timings}
             if plot_path is not None:
