@@ -25,6 +25,7 @@ import numpy as np
 
 from granstress.core.errors import InputError
 from granstress.model.interaction import Interaction
+from granstress.model.sizes import check_supercell
 
 #: Relative tolerance (in units of the array's length scale) under which a contact
 #: normal line is taken to pass through the grain centre (sphere detection) and
@@ -606,6 +607,7 @@ class PeriodicArray:
         det = int(round(abs(np.linalg.det(S))))
         if S.shape != (d, d) or det == 0:
             raise InputError("supercell", "must be a non-singular integer matrix")
+        check_supercell(self, S)  # the memory estimate, before anything is allocated
         new_lat = S @ self.lattice
         Sinv = np.linalg.inv(S.astype(float))
         # integer translations t (in old lattice coords) inside the supercell:
