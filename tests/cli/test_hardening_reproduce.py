@@ -27,7 +27,7 @@ def _ok(sec: Section, st: Settings) -> None:
 
 
 def _spec(compute) -> SectionSpec:
-    return SectionSpec("probe", "Probe", "The paper says so.", (), compute)
+    return SectionSpec("probe", "Probe", "The paper says so.", compute)
 
 
 def _tree(folder: Path) -> dict[str, bytes]:

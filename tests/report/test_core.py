@@ -16,15 +16,11 @@ from granstress.report.core import (
     SectionSpec,
     Settings,
     Table,
-    Unavailable,
     angle_between_lines_deg,
     count_check,
     flag_check,
     fmt,
     match_lines,
-    optional,
-    orthonormal_rows,
-    require,
     subspace_distance,
 )
 
@@ -120,32 +116,17 @@ def test_a_section_spec_holds_what_the_runner_needs():
     def compute(sec: Section, st: Settings) -> None:
         pass
 
-    spec = SectionSpec("k", "T", "P", (), compute)
-    assert (spec.key, spec.title, spec.paper, spec.requires, spec.compute) == (
-        "k",
-        "T",
-        "P",
-        (),
-        compute,
-    )
+    spec = SectionSpec("k", "T", "P", compute)
+    assert (spec.key, spec.title, spec.paper, spec.compute) == ("k", "T", "P", compute)
 
 
-def test_require_reports_a_missing_module_or_name():
-    assert require("periodic.mohr", "mu_from_ratio").__name__ == "granstress.periodic.mohr"
-    with pytest.raises(Unavailable, match="granstress.no_such_module"):
-        require("no_such_module")
-    with pytest.raises(Unavailable, match="not_a_name"):
-        require("periodic.mohr", "not_a_name")
-    assert optional("no_such_module") is None
-
-
-def test_subspace_distance_and_orthonormal_rows():
+def test_subspace_distance_is_cores_span_distance():
     a = np.array([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [1.0, 1.0, 0.0]])
-    q = orthonormal_rows(a)
-    assert q.shape == (2, 3)
-    np.testing.assert_allclose(q @ q.T, np.eye(2), atol=1e-14)
-    assert orthonormal_rows(np.zeros((0, 3))).shape == (0, 3)
+    q = np.array([[1.0, 1.0, 0.0], [1.0, -1.0, 0.0]]) / np.sqrt(2.0)
     assert subspace_distance(a, q) < 1e-14
+    # a small tilt out of the plane: the sine of the angle
+    tilted = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1e-3]])
+    assert subspace_distance(a, tilted) == pytest.approx(np.sin(np.arctan(1e-3)), rel=1e-8)
     assert subspace_distance(np.zeros((0, 3)), np.zeros((0, 3))) == 0.0
     assert subspace_distance(a, a[:1]) == 1.0
 

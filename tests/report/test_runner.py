@@ -11,8 +11,8 @@ from granstress.report.core import Check, Figure, Section, SectionSpec, Settings
 from granstress.report.runner import build_report, run_section
 
 
-def _spec(compute, key="probe", requires=()) -> SectionSpec:
-    return SectionSpec(key, f"Section {key}", "The paper says so.", requires, compute)
+def _spec(compute, key="probe") -> SectionSpec:
+    return SectionSpec(key, f"Section {key}", "The paper says so.", compute)
 
 
 def _ok(sec: Section, st: Settings) -> None:
@@ -29,9 +29,13 @@ def test_run_section_fills_times_and_catches_errors():
 
     sec = run_section(_spec(boom), Settings())
     assert sec.error == "ValueError: no" and "Traceback" in sec.results["traceback"]
-    sec = run_section(_spec(_ok, requires=("periodic.no_such_module",)), Settings())
+
+    def needs_a_missing_package(sec: Section, st: Settings) -> None:
+        import granstress.periodic.no_such_module  # noqa: F401
+
+    sec = run_section(_spec(needs_a_missing_package), Settings())
     assert not sec.available and "granstress.periodic.no_such_module" in sec.missing
-    assert not sec.checks
+    assert not sec.checks and not sec.error and not sec.passed
 
 
 def test_build_report_writes_the_given_sections(tmp_path):

@@ -31,10 +31,6 @@ def test_the_registry_lists_every_section_once_in_order():
     assert report.SECTIONS is SECTIONS
 
 
-def test_only_the_transmission_section_names_modules_as_strings():
-    assert {s.key for s in SECTIONS if s.requires} == {"transmission"}
-
-
 def test_mandel_rows_and_subspace_distance():
     stack = np.array([[[1.0, 2.0], [0.0, 3.0]], [[0.0, 1.0], [1.0, 0.0]]])
     rows = common.mandel(stack)

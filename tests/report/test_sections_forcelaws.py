@@ -85,6 +85,10 @@ def test_scaling_fit_leaves_out_small_pn2_and_zero_excess():
 def test_isostatic_packing_forces_are_the_geometry_prediction():
     # a packing with a single self-stress: its forces are fixed by the geometry up to
     # scale, whatever the law; the least-norm distance agrees with periodic.forces
+    from granstress.core.linalg import subspaces, to_mandel
+    from granstress.periodic.analysis import analyze
+    from granstress.periodic.equilibrium import EquilibriumOperator
+
     for law in J.LAWS:
         r = J.jam(2, 32, 1e-5, law=law, seed=3)
         m = F.measure(r, law, 3, 1e-5)
@@ -92,10 +96,22 @@ def test_isostatic_packing_forces_are_the_geometry_prediction():
         if m.unique:
             assert m.distance < 1e-8
         arr = r.to_array()
-        from granstress.periodic.analysis import analyze
-
-        d = F.least_norm_distance(arr, np.asarray(arr.normal_forces), analyze(arr, solver="sparse"))
-        assert d == pytest.approx(m.distance, abs=1e-9) if m.unique else d >= 0
+        an = analyze(arr, solver="sparse")
+        x = np.asarray(arr.normal_forces, dtype=float)
+        d = F.least_norm_distance(arr, x, an)
+        # the section's distance is this one (a unique prediction: the same number
+        # through periodic.forces)
+        assert d == pytest.approx(m.distance, abs=1e-8)
+        # independently: the forces, a self-stress, exceed the least-norm self-stress of
+        # their stress by exactly their part along the self-stresses carrying no stress
+        phi = an.self_stress_basis
+        stress = np.einsum("ijn,ns->sij", EquilibriumOperator(arr).stress_map(), phi)
+        free = subspaces(to_mandel(stress).reshape(phi.shape[1], -1).T, "S").right_null
+        a = phi.T @ x
+        expected = np.linalg.norm(free @ (free.T @ a)) / np.linalg.norm(x)
+        assert d == pytest.approx(expected, abs=1e-8)
+        assert d <= 1.0 + 1e-8
+        assert (free.shape[1] == 0) == m.unique
 
 
 def test_law_collapse_measures_the_distance_between_the_curves():

@@ -12,16 +12,15 @@ one section; the registry of them is :data:`granstress.report.sections.SECTIONS`
 
 from __future__ import annotations
 
-import importlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import permutations
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 
+from granstress.core.linalg import span_distance
 from granstress.core.serialize import to_jsonable
 
 #: Report format version written into ``results.json``.
@@ -29,62 +28,6 @@ REPORT_FORMAT = 1
 
 #: Marker written into ``results.json`` (used to recognise a previous report folder).
 GENERATOR_TAG = "granstress reproduce"
-
-
-class Unavailable(Exception):
-    """A module that a section needs cannot be imported (or lacks a needed name).
-
-    The sections of :mod:`granstress.report.sections` import what they need at the
-    top of their modules; :func:`require`, :func:`optional` and
-    :attr:`SectionSpec.requires` serve :mod:`granstress.report.sections.transmission`, which
-    still names its modules as strings.
-
-    Parameters
-    ----------
-    what : str
-        Which module or attribute is missing, and why.
-    """
-
-    def __init__(self, what: str) -> None:
-        self.what = what
-        super().__init__(what)
-
-
-def require(module: str, *names: str) -> ModuleType:
-    """Import ``granstress.<module>`` and check that it defines ``names``.
-
-    Parameters
-    ----------
-    module : str
-        Module name relative to the ``granstress`` package (``"slab"``).
-    *names : str
-        Attributes the caller needs.
-
-    Returns
-    -------
-    module
-
-    Raises
-    ------
-    Unavailable
-        If the module cannot be imported or an attribute is missing.
-    """
-    try:
-        mod = importlib.import_module(f"granstress.{module}")
-    except ImportError as exc:
-        raise Unavailable(f"granstress.{module} ({exc})") from None
-    missing = [n for n in names if not hasattr(mod, n)]
-    if missing:
-        raise Unavailable(f"granstress.{module}.{', '.join(missing)} (not defined)")
-    return mod
-
-
-def optional(module: str, *names: str) -> ModuleType | None:
-    """Like :func:`require` but returns ``None`` when unavailable."""
-    try:
-        return require(module, *names)
-    except Unavailable:
-        return None
 
 
 @dataclass
@@ -219,8 +162,6 @@ class Section:
         Heading.
     paper : str
         What the paper states (quotation or paraphrase with equation numbers).
-    requires : tuple of str
-        granstress modules the section needs beyond the core.
     text : list of str
         Paragraphs describing what was computed.
     notes : list of str
@@ -231,7 +172,8 @@ class Section:
         Every number of the section (strict JSON after
         :func:`granstress.core.serialize.to_jsonable`).
     available : bool
-        False when a needed module is missing.
+        False when a package the computation imports is not installed (the runner
+        catches the ``ModuleNotFoundError``).
     missing : str
         What is missing (when not available).
     error : str
@@ -243,7 +185,6 @@ class Section:
     key: str
     title: str
     paper: str
-    requires: tuple[str, ...] = ()
     text: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     tables: list[Table] = field(default_factory=list)
@@ -342,10 +283,6 @@ class SectionSpec:
         Heading.
     paper : str
         What the paper states.
-    requires : tuple of str
-        granstress modules checked with :func:`require` before computing (missing:
-        the section is "not available"); empty for sections that import their
-        modules at the top.
     compute : callable
         ``compute(section, settings)`` fills the section.
     """
@@ -353,39 +290,14 @@ class SectionSpec:
     key: str
     title: str
     paper: str
-    requires: tuple[str, ...]
     compute: Callable[[Section, Settings], None]
 
 
 # ------------------------------------------------------------------ numerics
-def orthonormal_rows(rows: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
-    """Orthonormal basis (as rows) of the span of the given row vectors.
-
-    Parameters
-    ----------
-    rows : ndarray, shape (m, n)
-        Vectors, one per row.
-    rtol : float
-        Singular values below ``rtol * max(s_max, 1e-300)`` are dropped.
-
-    Returns
-    -------
-    ndarray, shape (r, n)
-    """
-    rows = np.atleast_2d(np.asarray(rows, dtype=float))
-    if rows.size == 0:
-        return np.zeros((0, rows.shape[-1]))
-    _, s, vh = np.linalg.svd(rows, full_matrices=False)
-    r = int(np.count_nonzero(s > rtol * max(float(s[0]), 1e-300)))
-    return vh[:r]
-
-
 def subspace_distance(A: np.ndarray, B: np.ndarray) -> float:
-    """Distance between the spans of the rows of A and of B.
-
-    The sine of the largest principal angle, ``||(I - P_B) Q_A||_2`` with ``Q_A`` an
-    orthonormal basis of the rows of A, symmetrised (the larger of the two
-    directions). It is 0 for equal subspaces and 1 when the dimensions differ.
+    """Distance between the spans of the rows of A and of B (sine of the largest principal
+    angle; 1 when the dimensions differ): :func:`granstress.core.linalg.span_distance` with
+    its rank tolerance.
 
     Parameters
     ----------
@@ -396,15 +308,7 @@ def subspace_distance(A: np.ndarray, B: np.ndarray) -> float:
     -------
     float
     """
-    QA = orthonormal_rows(A)
-    QB = orthonormal_rows(B)
-    if QA.shape[0] != QB.shape[0]:
-        return 1.0
-    if QA.shape[0] == 0:
-        return 0.0
-    ra = QA - (QA @ QB.T) @ QB
-    rb = QB - (QB @ QA.T) @ QA
-    return float(max(np.linalg.norm(ra, 2), np.linalg.norm(rb, 2)))
+    return span_distance(A, B)[0]
 
 
 def angle_between_lines_deg(u: np.ndarray, v: np.ndarray) -> float:

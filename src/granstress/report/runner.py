@@ -42,8 +42,6 @@ from granstress.report.core import (
     Section,
     SectionSpec,
     Settings,
-    Unavailable,
-    require,
 )
 from granstress.report.render import RunInfo, render_html, render_json, render_markdown
 
@@ -73,7 +71,7 @@ class ReportResult:
 
 
 def run_section(spec: SectionSpec, settings: Settings) -> Section:
-    """Compute one section, turning missing modules and errors into a failing section.
+    """Compute one section, turning a missing package and errors into a failing section.
 
     Parameters
     ----------
@@ -85,18 +83,16 @@ def run_section(spec: SectionSpec, settings: Settings) -> Section:
     Returns
     -------
     Section
-        Filled; ``available`` is False when a module of ``spec.requires`` is missing,
-        ``error`` holds what the computation raised.
+        Filled; ``available`` is False when the computation imports a package that is
+        not installed (``missing`` names it), ``error`` holds what else it raised.
     """
-    sec = Section(spec.key, spec.title, spec.paper, spec.requires)
+    sec = Section(spec.key, spec.title, spec.paper)
     t0 = time.perf_counter()
     try:
-        for mod in spec.requires:
-            require(mod)
         spec.compute(sec, settings)
-    except Unavailable as exc:
+    except ModuleNotFoundError as exc:
         sec.available = False
-        sec.missing = exc.what
+        sec.missing = f"{exc.name or 'a module'} ({exc})"
     except Exception as exc:  # a failing computation must not stop the report
         sec.error = f"{type(exc).__name__}: {exc}"
         sec.results["traceback"] = traceback.format_exc(limit=8)

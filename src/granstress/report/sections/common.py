@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from granstress.core.linalg import to_mandel
+from granstress.core.linalg import RANK_RTOL, orth, span_distance, to_mandel
 from granstress.periodic.analysis import PeriodicAnalysis
-from granstress.report.core import subspace_distance
 
 #: Tolerance on subspace distances between a closed form and the engine.
 SUBSPACE_TOL = 1e-9
@@ -42,13 +41,14 @@ def dist(A: np.ndarray, B: np.ndarray) -> float:
     Returns
     -------
     float
-        See :func:`granstress.report.core.subspace_distance`.
+        See :func:`granstress.core.linalg.span_distance`.
     """
-    return subspace_distance(mandel(A), mandel(B))
+    return span_distance(mandel(A), mandel(B), "stack")[0]
 
 
-def rank(rows: np.ndarray, rtol: float = 1e-8) -> int:
-    """Number of singular values of ``rows`` above ``rtol`` times the largest.
+def rank(rows: np.ndarray, rtol: float = RANK_RTOL) -> int:
+    """Dimension of the span of ``rows``: the rank rule of :func:`granstress.core.linalg.orth`
+    on the rows divided by their Frobenius norm (a span does not depend on scale).
 
     Parameters
     ----------
@@ -59,8 +59,11 @@ def rank(rows: np.ndarray, rtol: float = 1e-8) -> int:
     -------
     int
     """
-    sv = np.linalg.svd(rows, compute_uv=False)
-    return int(np.count_nonzero(sv > rtol * sv[0]))
+    rows = np.atleast_2d(np.asarray(rows, dtype=float))
+    nrm = float(np.linalg.norm(rows)) if rows.size else 0.0
+    if nrm == 0.0:
+        return 0
+    return orth((rows / nrm).T, "rows", rtol)[1].rank
 
 
 def n_T(an: PeriodicAnalysis) -> int:

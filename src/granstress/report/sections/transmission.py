@@ -57,19 +57,6 @@ PAPER = (
     "(rays) of the equations when they are hyperbolic."
 )
 
-#: granstress modules the section needs (checked by the runner before computing).
-REQUIRES: tuple[str, ...] = (
-    "model.generators",
-    "transmission.slab",
-    "transmission.solvers",
-    "transmission.slabresponse",
-    "transmission.continuum",
-    "transmission.dispersion",
-    "transmission.stability",
-    "plot.network",
-    "plot.slabs",
-)
-
 #: Largest accepted angle (degrees) between a measured and a predicted ray.
 ANGLE_TOL_DEG = 1.0
 #: Largest accepted difference of load shares.
