@@ -1,6 +1,15 @@
-"""Shared fixtures; every hypothesis test is derandomised."""
+"""Shared fixtures; every hypothesis test is derandomised.
+
+The report's sections are computed once per test session (:func:`quick_section`, on
+demand, quick settings) and ``granstress reproduce --quick`` runs once per session
+(:func:`quick_report`) on those same sections: the section tests, the report tests, the
+browser test and the documentation test of ``results.json`` share them.
+"""
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,3 +23,62 @@ settings.load_profile("granstress")
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)
+
+
+@pytest.fixture(scope="session")
+def quick_section() -> Callable[[str], object]:
+    """``quick_section(key)``: the report's section ``key`` computed with the quick
+    settings (:func:`granstress.report.runner.run_section`), once per session."""
+    from granstress.report.core import Settings
+    from granstress.report.runner import run_section
+    from granstress.report.sections import SECTIONS
+
+    done: dict[str, object] = {}
+
+    def get(key: str):
+        if key not in done:
+            spec = next(s for s in SECTIONS if s.key == key)
+            done[key] = run_section(spec, Settings(quick=True))
+        return done[key]
+
+    return get
+
+
+#: What a section's computation fills (everything but its name, timing and verdict).
+_FILLED = ("text", "notes", "tables", "figures", "checks", "results", "available", "missing")
+
+
+@pytest.fixture(scope="session")
+def quick_report(
+    tmp_path_factory: pytest.TempPathFactory, quick_section: Callable[[str], object]
+) -> tuple[Path, int]:
+    """``granstress reproduce --quick --out DIR`` once per session: (DIR, exit code).
+
+    The command runs in full (parsing, the runner, rendering, the atomic move into
+    place); each section's computation hands over the section that
+    :func:`quick_section` computed with the same settings (quick, seed 2024), so no
+    section is computed twice in a session.
+    """
+    import granstress.report.sections as registry
+    from granstress.cli import main
+    from granstress.report.core import SectionSpec
+
+    def replay(key: str):
+        def compute(sec, st) -> None:
+            assert st.quick and st.seed == 2024 and not st.full, st
+            done = quick_section(key)
+            for name in _FILLED:
+                setattr(sec, name, getattr(done, name))
+            if done.error:
+                raise RuntimeError(done.error)
+
+        return compute
+
+    specs = tuple(
+        SectionSpec(s.key, s.title, s.paper, replay(s.key)) for s in registry.SECTIONS
+    )
+    out = tmp_path_factory.getbasetemp() / "granstress-quick-report"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(registry, "SECTIONS", specs)
+        rc = main(["reproduce", "--quick", "--out", str(out), "--no-progress"])
+    return out, rc

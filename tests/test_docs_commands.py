@@ -140,16 +140,10 @@ def test_respond_and_modes_keys_are_documented(
     assert not undocumented(found)
 
 
-def test_reproduce_results_keys_are_documented(tmp_path: Path) -> None:
-    out = tmp_path / "report"
-    done = subprocess.run(
-        [sys.executable, "-m", "granstress", "reproduce", "--quick", "--no-progress"]
-        + ["--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert done.returncode in (0, 1), done.stderr
+def test_reproduce_results_keys_are_documented(quick_report: tuple[Path, int]) -> None:
+    # the session's ``reproduce --quick`` report (tests/conftest.py)
+    out, rc = quick_report
+    assert rc in (0, 1)
     results = json.loads((out / "results.json").read_text())
     # each section's "results" holds its own measured numbers, by name
     assert not undocumented(keys(results, skip=frozenset({"results"})))

@@ -1,4 +1,4 @@
-"""Helpers of the report tests: run one section of the registry alone."""
+"""Helpers of the report tests: one section of the registry, computed once per session."""
 
 from __future__ import annotations
 
@@ -7,18 +7,12 @@ from collections.abc import Callable
 
 import pytest
 
-from granstress.report.core import Section, Settings
-from granstress.report.runner import run_section
-from granstress.report.sections import SECTIONS
+from granstress.report.core import Section
 
 
-def run_alone(key: str) -> Section:
-    """Run the section ``key`` of the registry alone (quick settings) and check it.
-
-    It must pass, and every check must have a finite deviation and tolerance.
-    """
-    spec = next(s for s in SECTIONS if s.key == key)
-    sec = run_section(spec, Settings(quick=True))
+def check_section(sec: Section) -> Section:
+    """A section computed alone (quick settings) must pass, and every check must have a
+    finite deviation within a finite, non-negative tolerance."""
     failed = [c.name for c in sec.checks if not c.passed]
     assert sec.passed, failed or sec.error or sec.missing or "no checks"
     for c in sec.checks:
@@ -28,6 +22,12 @@ def run_alone(key: str) -> Section:
     return sec
 
 
-@pytest.fixture
-def section_alone() -> Callable[[str], Section]:
-    return run_alone
+@pytest.fixture(scope="session")
+def section_alone(quick_section: Callable[[str], Section]) -> Callable[[str], Section]:
+    """``section_alone(key)``: the section ``key`` of the registry (quick settings, computed
+    once per session and shared with the ``reproduce --quick`` report), checked."""
+
+    def get(key: str) -> Section:
+        return check_section(quick_section(key))
+
+    return get

@@ -14,8 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from granstress.cli import main
-
 
 def _chromium() -> str | None:
     for name in ("chromium", "chromium-browser"):
@@ -40,14 +38,9 @@ def chromium() -> str:
 
 
 @pytest.fixture(scope="session")
-def quick_report_html(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """``reproduce --quick`` once per session (the same folder as test_reproduce.py)."""
-    base = tmp_path_factory.getbasetemp() / "granstress-quick-report"
-    marker = base.with_suffix(".rc")
-    if not (base / "results.json").is_file() or not marker.is_file():
-        rc = main(["reproduce", "--quick", "--out", str(base), "--no-progress"])
-        marker.write_text(str(rc))
-    return base / "report.html"
+def quick_report_html(quick_report: tuple[Path, int]) -> Path:
+    """The ``reproduce --quick`` report of the session (tests/conftest.py)."""
+    return quick_report[0] / "report.html"
 
 
 def _screenshot(exe: str, page: Path, shot: Path, profile: Path) -> subprocess.CompletedProcess:

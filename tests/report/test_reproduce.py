@@ -30,21 +30,6 @@ SECTION_KEYS = [
 ]
 
 
-def quick_report_dir(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
-    """Run ``reproduce --quick`` once per test session (shared with the browser test)."""
-    base = tmp_path_factory.getbasetemp() / "granstress-quick-report"
-    marker = base.with_suffix(".rc")
-    if not (base / "results.json").is_file() or not marker.is_file():
-        rc = main(["reproduce", "--quick", "--out", str(base), "--no-progress"])
-        marker.write_text(str(rc))
-    return base, int(marker.read_text())
-
-
-@pytest.fixture(scope="session")
-def quick_report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
-    return quick_report_dir(tmp_path_factory)
-
-
 def _strict_json(path: Path) -> dict:
     def bad(x: str) -> None:
         raise ValueError(f"non-finite number {x} in {path}")
@@ -143,8 +128,8 @@ def test_results_hold_the_reported_numbers(quick_report):
             assert c["name"].replace("|", "\\|") in md
 
 
-def _spec(compute, requires=()) -> SectionSpec:
-    return SectionSpec("probe", "A probe section", "The paper says so.", requires, compute)
+def _spec(compute) -> SectionSpec:
+    return SectionSpec("probe", "A probe section", "The paper says so.", compute)
 
 
 def test_sections_fail_on_a_failing_check_error_or_missing_module():
@@ -167,7 +152,11 @@ def test_sections_fail_on_a_failing_check_error_or_missing_module():
     assert not s.passed and "broken computation" in s.error
     assert not run_section(_spec(empty), st).passed
     assert not run_section(_spec(nan), st).passed
-    s = run_section(_spec(empty, ("no_such_module_xyz",)), st)
+
+    def needs_a_missing_package(sec: Section, st: Settings) -> None:
+        import no_such_module_xyz  # noqa: F401
+
+    s = run_section(_spec(needs_a_missing_package), st)
     assert not s.available and s.status == "FAIL (not available)"
     assert "no_such_module_xyz" in s.missing
 
