@@ -43,6 +43,7 @@ nav:
   - Home: index.md
   - Theory and conventions: theory.md
   - Worked examples: examples.md
+  - A tour in Python: tour.md
   - Command line: cli.md
   - File format and JSON output: format.md
   - Measured forces and Bloch rigidity: forces.md

@@ -1,8 +1,9 @@
 """What a user may pass where an array is expected.
 
-Every public entry point that works on an array (:func:`granstress.analyze`,
-:func:`granstress.respond`, the Bloch scan, the modes, the elastic analysis) starts
-with :func:`as_array`, so that each accepts the same things:
+Every public entry point that works on an array
+(:func:`~granstress.periodic.analysis.analyze`,
+:func:`~granstress.transmission.pointload.respond`, and to come the Bloch scan, the
+modes, the elastic analysis) starts with :func:`as_array`, so that each accepts the same things:
 
 * a :class:`~granstress.model.array.PeriodicArray`, as it is;
 * an import result (:class:`~granstress.model.packings.importing.ImportResult`): its

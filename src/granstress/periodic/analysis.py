@@ -502,7 +502,7 @@ class PeriodicAnalysis:
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
         """Draw the contact network of the cell with the measured forces (line widths)
-        and the characteristic rays (:func:`granstress.plot.plot_analysis`).
+        and the characteristic rays (:func:`granstress.plot.arrays.plot_analysis`).
 
         Parameters
         ----------

@@ -102,7 +102,7 @@ class Characteristics2D:
 
     @property
     def complex_roots(self) -> int:
-        """Former name of :attr:`complex_characteristics`."""
+        """Former name of ``complex_characteristics``."""
         return self.complex_characteristics
 
     @property

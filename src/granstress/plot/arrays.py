@@ -201,7 +201,7 @@ def plot_analysis(
     _check_2d(array)
     title = f"class {analysis.class_}: {array.n_grains} grains, {array.n_contacts} contacts"
     mf = analysis.measured_forces if forces else None
-    if mf is not None and getattr(mf, "complete", False):
+    if getattr(mf, "pressure", None) is not None:  # complete measured forces
         title += f", p = {mf.pressure:.3g}"
     directions = analysis.characteristic_directions if rays else None
     return plot_array(array, ax=ax, forces=forces, rays=directions, grains=grains, title=title)
