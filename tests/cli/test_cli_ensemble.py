@@ -52,7 +52,7 @@ def test_status_rows_export_and_summary(tiny, tmp_path, capsys):
     spec, store = tiny
     assert main(["ensemble", "status", str(store), "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == {"total": TINY_TOTAL, "done": TINY_TOTAL,
-                                                   "failed": 0}  # fmt: skip
+                                                   "failed": 0, "damaged": 0}  # fmt: skip
     assert main(["ensemble", "rows", str(store), "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert len(rows) == TINY_TOTAL

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -13,7 +15,7 @@ from ensemblespecs import TINY, TINY_TOTAL, contents
 from granstress.core.errors import InputError
 from granstress.ensembles import realisation as R
 from granstress.ensembles.spec import parse_spec
-from granstress.ensembles.store import SCHEMA, Store
+from granstress.ensembles.store import SCHEMA, STALE_SECONDS, TIMING_COLUMNS, Store
 from granstress.model import generators as G
 
 
@@ -65,7 +67,8 @@ def test_a_row_is_the_analysis_of_the_disordered_supercell(spec):
     np.testing.assert_allclose(ang, row["ray_angles_deg"], atol=1e-9)
     N = np.array(row["N"]).reshape(-1, 2, 2)
     assert N.shape == (1, 2, 2) and np.allclose(N[0], N[0].T)
-    assert R.compute(task) | {"build_s": 0, "analyze_s": 0} == row | {"build_s": 0, "analyze_s": 0}
+    untimed = {k: 0 for k in TIMING_COLUMNS}
+    assert R.compute(task) | untimed == row | untimed
 
 
 def test_a_failing_realisation_is_a_row_with_its_error(spec):
@@ -80,7 +83,7 @@ def test_store_round_trip_and_resume_bookkeeping(tmp_path, spec):
     st = Store(tmp_path / "s")
     st.open(spec, TINY_TOTAL, TINY)
     assert (tmp_path / "s" / "spec.toml").read_text() == TINY
-    assert st.status() == {"total": TINY_TOTAL, "done": 0, "failed": 0}
+    assert st.status() == {"total": TINY_TOTAL, "done": 0, "failed": 0, "damaged": 0}
     rows = [R.compute(t) for t in R.tasks(spec)[:3]]
     rows[2] = {**rows[2], "error": "RuntimeError: boom", "class": None}
     for row in rows:
@@ -88,7 +91,7 @@ def test_store_round_trip_and_resume_bookkeeping(tmp_path, spec):
     # a writer killed mid-file leaves only a temporary file: ignored, then cleaned
     (st.rows_dir / ".tmp-abc.parquet").write_bytes(b"PAR1 half a file")
     assert st.done_ids() == {r["id"] for r in rows}
-    assert st.status() == {"total": TINY_TOTAL, "done": 3, "failed": 1}
+    assert st.status() == {"total": TINY_TOTAL, "done": 3, "failed": 1, "damaged": 0}
     back = Store(tmp_path / "s").rows()
     assert [b["id"] for b in back] == sorted(r["id"] for r in rows)
     by = {b["id"]: b for b in back}
@@ -98,8 +101,12 @@ def test_store_round_trip_and_resume_bookkeeping(tmp_path, spec):
         for k in SCHEMA.names:
             if k != "params":
                 assert b[k] == r.get(k), k
-    st._clean()
-    assert not list(st.rows_dir.glob(".tmp-*"))
+    # a fresh temporary may be another run's write in flight: kept; a stale one goes
+    tmp = st.rows_dir / ".tmp-abc.parquet"
+    assert st._clean() == 0 and tmp.exists()
+    old = time.time() - 2 * STALE_SECONDS
+    os.utime(tmp, (old, old))
+    assert st._clean() == 1 and not tmp.exists()
     assert contents(st) == contents(tmp_path / "s")
 
 

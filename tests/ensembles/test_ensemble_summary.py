@@ -90,4 +90,5 @@ def test_summary_groups_and_series():
     fit = series.ray
     assert abs(fit.exponent + 0.5) < 3 * fit.exponent_err < 0.5
     d = summ.to_dict()
-    assert set(d) == {"groups", "scaling"} and d["scaling"][0]["ray_fit"]["exponent"] < 0
+    assert set(d) == {"groups", "scaling", "lattices", "correlations"}
+    assert d["scaling"][0]["ray_fit"]["exponent"] < 0

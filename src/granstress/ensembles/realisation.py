@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from granstress.core.errors import InputError
+from granstress.ensembles.mechanism import mechanism
 from granstress.ensembles.spec import JAMMING_MODULE, Jammed, PerturbedSupercell, Spec
 from granstress.model import generators
 from granstress.model.array import PeriodicArray
@@ -142,11 +143,15 @@ class Task:
     base : dict or None
         The base array of a ``perturbed-supercell`` family read from a file, as a
         contract document (so that remote workers need no access to the file).
+    sensitivity : bool
+        Compute the law's sensitivity to the normals
+        (:func:`granstress.ensembles.mechanism.mechanism`).
     """
 
     realisation: Realisation
     family: PerturbedSupercell | Jammed
     base: dict[str, Any] | None = None
+    sensitivity: bool = True
 
 
 def tasks(spec: Spec, which: list[Realisation] | None = None) -> list[Task]:
@@ -240,6 +245,10 @@ def compute(task: Task) -> dict[str, Any]:
         ch = an.characteristics
         gaps = [dec.gap_ratio for dec in an.rank_decisions]
         finite = [g for g in gaps if np.isfinite(g)]
+        t2 = time.perf_counter()
+        mech = mechanism(an, sensitivity=task.sensitivity)
+        row.update(mech.to_dict())
+        row["mechanism_s"] = time.perf_counter() - t2
         row.update(
             dimension=d,
             grains=arr.n_grains,
@@ -260,7 +269,7 @@ def compute(task: Task) -> dict[str, Any]:
             rank_gap=min(finite) if finite else None,
             rank_clear=all(dec.clear for dec in an.rank_decisions),
         )
-        row["analyze_s"] = time.perf_counter() - t1
+        row["analyze_s"] = t2 - t1
     except Exception as exc:  # noqa: BLE001 - a failed realisation is a result
         row["error"] = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
         row.setdefault("build_s", time.perf_counter() - t0)

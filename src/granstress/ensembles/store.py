@@ -2,15 +2,23 @@
 
 Layout of ``DIR``::
 
-    DIR/spec.json          the canonical spec and its SHA-256 (written first)
+    DIR/spec.json          the canonical spec and its SHA-256 (written last when created)
     DIR/spec.toml          the spec file as given (for the record)
     DIR/rows/<key>.parquet one row: one completed realisation (key = SHA-256 of its id)
 
-Every file is written to a temporary name in the same folder, flushed to disk and
-renamed into place (``os.replace`` is atomic), so a process killed at any moment
-(``kill -9``) leaves either the whole file or none of it: at most the realisations
-in flight are lost. Temporary files left by a killed writer are ignored and removed
-by the next writer. A store refuses a spec other than its own.
+Every file is written through :func:`granstress.core.atomic.atomic_path`: to a
+hidden temporary in the same folder, flushed to disk and renamed into place, so a
+process killed at any moment (``kill -9``) leaves either the whole file or none of
+it: at most the realisations in flight are lost. Temporaries are never removed by
+another run while they may be in use: a run removes only temporaries older than
+:data:`STALE_SECONDS` (a row is written in milliseconds; such a file was left by a
+killed writer), so two runs on one store do not break each other.
+
+A folder left by a run killed while it was creating the store (only ``rows/``
+without rows, ``spec.toml`` and temporaries) is taken over by the next run. A row
+file that cannot be read (empty, truncated: a disk that filled up, a copy that
+stopped) counts as not done, with a warning (:class:`DamagedRowsWarning`), and is
+recomputed by the next run. A store refuses a spec other than its own.
 """
 
 from __future__ import annotations
@@ -18,15 +26,25 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
+import time
+import warnings
 from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from granstress.core.atomic import TEMPORARY_MARK, atomic_path
 from granstress.core.errors import InputError
 from granstress.ensembles.spec import Spec, spec_from_canonical
+
+#: Temporaries older than this (seconds) are left by a killed writer and removed.
+STALE_SECONDS = 600.0
+
+
+class DamagedRowsWarning(UserWarning):
+    """Row files of a store that cannot be read: counted as not done, recomputed."""
+
 
 #: Version of the store layout.
 STORE_FORMAT = 1
@@ -63,33 +81,43 @@ SCHEMA = pa.schema(
         ("build_s", pa.float64()),
         ("analyze_s", pa.float64()),
         ("error", pa.string()),
+        ("e0_smallest", pa.float64()),
+        ("e0_smallest_rel", pa.float64()),
+        ("love_weber_rel", pa.float64()),
+        ("law_sensitivity", pa.float64()),
+        ("mechanism_s", pa.float64()),
     ]
 )
 
 #: Columns that depend on the machine and the moment, not on the spec.
-TIMING_COLUMNS = ("build_s", "analyze_s")
+TIMING_COLUMNS = ("build_s", "analyze_s", "mechanism_s")
 
 
 def _atomic_write(path: Path, write) -> None:
-    """Write through ``write(tmp_path)`` into a temporary file, fsync, rename."""
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    """Write through ``write(tmp_path)`` into a temporary beside ``path``, then rename."""
+    with atomic_path(path, field="store") as tmp:
         write(tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    try:  # make the rename itself durable
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:  # pragma: no cover - folders that cannot be fsynced
-        pass
+
+
+def _read_row(path: Path) -> pa.Table | None:
+    """One row file as a table with :data:`SCHEMA` (missing columns null), or None
+    when it cannot be read."""
+    try:
+        t = pq.read_table(path)
+    except (pa.ArrowException, OSError, ValueError):
+        return None
+    cols = []
+    for f in SCHEMA:
+        if f.name in t.column_names:
+            try:
+                cols.append(t.column(f.name).cast(f.type))
+            except (pa.ArrowException, ValueError):
+                return None
+        else:
+            cols.append(pa.nulls(t.num_rows, f.type))
+    if t.num_rows != 1:
+        return None
+    return pa.Table.from_arrays(cols, schema=SCHEMA)
 
 
 def _key(rid: str) -> str:
@@ -106,8 +134,13 @@ class Store:
     """
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
+        text = os.fspath(path)
+        if not str(text).strip():
+            raise InputError("--store", "the folder name must not be empty")
         self.path = Path(path)
         self.rows_dir = self.path / "rows"
+        #: Row files found damaged by the last read (names), warned about once each.
+        self.damaged: list[str] = []
 
     # ------------------------------------------------------------------ spec
     @property
@@ -131,11 +164,26 @@ class Store:
             raise InputError("store", f"{str(self.path)!r} is not an ensemble store (no spec.json)")
         try:
             doc = json.loads(self.spec_file.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise InputError("store", f"cannot read {str(self.spec_file)!r}: {exc}") from None
+        except OSError as exc:
+            raise InputError(
+                "store", f"cannot read {str(self.spec_file)!r}: {exc.strerror or exc}"
+            ) from None
+        except ValueError:
+            raise InputError("store", f"{str(self.spec_file)!r} is damaged (not JSON)") from None
         if not isinstance(doc, dict) or doc.get("store_format") != STORE_FORMAT:
             raise InputError(
                 "store", f"{str(self.spec_file)!r} is not a store spec of this version"
+            )
+        total = doc.get("total")
+        if (
+            isinstance(total, bool)
+            or not isinstance(total, int)
+            or total < 0
+            or not isinstance(doc.get("spec"), dict)
+            or not isinstance(doc.get("digest"), str)
+        ):
+            raise InputError(
+                "store", f"{str(self.spec_file)!r} is damaged (its total, spec or digest)"
             )
         return doc
 
@@ -172,7 +220,7 @@ class Store:
                 )
             self.rows_dir.mkdir(exist_ok=True)
             return
-        if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
+        if self.path.exists() and (not self.path.is_dir() or not self._unfinished()):
             raise InputError(
                 "store", f"{str(self.path)!r} exists and is not an ensemble store; use a new folder"
             )
@@ -189,10 +237,67 @@ class Store:
         text = json.dumps(doc, indent=2, sort_keys=True) + "\n"
         _atomic_write(self.spec_file, lambda tmp: Path(tmp).write_text(text))
 
+    def _unfinished(self) -> bool:
+        """Whether the folder is empty, or what a run killed while creating the store
+        leaves (``rows/`` without rows, ``spec.toml``, temporaries)."""
+        for p in self.path.iterdir():
+            if p.name == "spec.toml" and p.is_file():
+                continue
+            if TEMPORARY_MARK in p.name and p.is_file():
+                continue
+            if p.name == "rows" and p.is_dir() and not p.is_symlink():
+                if all(TEMPORARY_MARK in q.name and q.is_file() for q in p.iterdir()):
+                    continue
+            return False
+        return True
+
     # ------------------------------------------------------------------ rows
-    def _clean(self) -> None:
-        for tmp in self.rows_dir.glob(".tmp-*"):
-            tmp.unlink(missing_ok=True)
+    def _clean(self, stale: float = STALE_SECONDS) -> int:
+        """Remove temporaries older than ``stale`` seconds (left by killed writers);
+        the number removed. Another run's temporaries in use are never touched."""
+        now = time.time()
+        removed = 0
+        for folder in (self.rows_dir, self.path):
+            if not folder.is_dir():
+                continue
+            for tmp in folder.glob(f"*{TEMPORARY_MARK}*"):
+                try:
+                    if now - tmp.stat().st_mtime > stale:
+                        tmp.unlink()
+                        removed += 1
+                except OSError:
+                    pass
+        return removed
+
+    def _files(self) -> list[Path]:
+        if not self.rows_dir.is_dir():
+            return []
+        return sorted(
+            p
+            for p in self.rows_dir.glob("*.parquet")
+            if not p.name.startswith(".") and TEMPORARY_MARK not in p.name
+        )
+
+    def _tables(self) -> list[pa.Table]:
+        """Every readable row file; damaged ones are warned about and skipped."""
+        out, bad = [], []
+        for f in self._files():
+            t = _read_row(f)
+            if t is None:
+                bad.append(f.name)
+            else:
+                out.append(t)
+        new = [b for b in bad if b not in self.damaged]
+        self.damaged = bad
+        if new:
+            warnings.warn(
+                f"{len(bad)} row file(s) of {str(self.path)!r} cannot be read "
+                f"(empty or truncated: {', '.join(bad[:3])}{' ...' if len(bad) > 3 else ''}); "
+                "counted as not done, a run recomputes them",
+                DamagedRowsWarning,
+                stacklevel=3,
+            )
+        return out
 
     def write(self, row: dict[str, Any]) -> Path:
         """Store one completed realisation atomically.
@@ -213,23 +318,16 @@ class Store:
         return path
 
     def done_ids(self) -> set[str]:
-        """Ids of the realisations stored (completed or failed)."""
-        if not self.rows_dir.is_dir():
-            return set()
-        files = sorted(p for p in self.rows_dir.glob("*.parquet") if not p.name.startswith("."))
-        if not files:
-            return set()
-        return set(pq.read_table(files, columns=["id"]).column("id").to_pylist())
+        """Ids of the realisations stored (completed or failed); unreadable files
+        do not count."""
+        return {t.column("id")[0].as_py() for t in self._tables()}
 
     def table(self) -> pa.Table:
         """Every stored row, sorted by id (a pyarrow table with :data:`SCHEMA`)."""
-        if not self.rows_dir.is_dir():
+        tables = self._tables()
+        if not tables:
             return SCHEMA.empty_table()
-        files = sorted(p for p in self.rows_dir.glob("*.parquet") if not p.name.startswith("."))
-        if not files:
-            return SCHEMA.empty_table()
-        t = pa.concat_tables([pq.read_table(f, schema=SCHEMA) for f in files])
-        return t.sort_by("id")
+        return pa.concat_tables(tables).sort_by("id")
 
     def rows(self) -> list[dict[str, Any]]:
         """Every stored row as a dict (``params`` decoded), sorted by id."""
@@ -239,7 +337,8 @@ class Store:
         return out
 
     def status(self) -> dict[str, int]:
-        """``{"total", "done", "failed"}``: realisations of the spec, stored, failed."""
+        """``{"total", "done", "failed", "damaged"}``: realisations of the spec, stored,
+        failed, and row files that cannot be read (not counted as done)."""
         doc = self.stored_spec()
         t = self.table().select(["error"])
         errors = t.column("error").to_pylist()
@@ -247,6 +346,7 @@ class Store:
             "total": int(doc["total"]),
             "done": len(errors),
             "failed": sum(1 for e in errors if e is not None),
+            "damaged": len(self.damaged),
         }
 
 
