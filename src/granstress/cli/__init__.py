@@ -51,7 +51,7 @@ import argparse  # noqa: E402
 
 from granstress.core.errors import GranstressError  # noqa: E402
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+__all__ = ["COMMANDS", "HELP", "build_parser", "command_of", "main"]
 
 #: Sub-commands and the modules that define them, in the order shown by
 #: ``granstress --help`` (``import`` is a Python keyword, hence ``importer``).
@@ -81,14 +81,80 @@ class Terminated(BaseException):
 
 
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose usage errors are one line (and exit code 2)."""
+    """An argument parser whose usage errors are one line (and exit code 2), and whose
+    help and version text fail like any output when standard output cannot take them
+    (``--help > /dev/full``, ``>&-``: one line, exit code 1), where argparse itself
+    would ignore the error and exit 0."""
 
     def error(self, message: str):  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
+    def _print_message(self, message: str, file=None) -> None:  # type: ignore[override]
+        if not message:
+            return
+        if file is sys.stdout:
+            from granstress.cli.output import write_stdout
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every available sub-command registered."""
+            write_stdout(message)
+            return
+        try:
+            (file or sys.stderr).write(message)
+            (file or sys.stderr).flush()
+        except (AttributeError, OSError, ValueError):
+            pass
+
+
+#: The one-line help of each command in ``granstress --help``, so that the list is
+#: shown without importing the command modules (a command missing here is imported to
+#: be listed; tests/cli/test_startup.py checks that these match the modules' own).
+HELP = {
+    "analyze": "supported stresses, constitutive law and class of a periodic array",
+    "lattice": "write a built-in periodic array of the paper as JSON",
+    "import": "a packing from LAMMPS, HOOMD or a table as an array (contacts, rattlers, forces)",
+    "export": "write an array as a LAMMPS data file or a VTK contact network",
+    "jam": "generate a jammed packing of soft disks or spheres at a given pressure",
+    "respond": "forces in a finite slab of a periodic array under a load",
+    "elastic": "elastic tensor, bulk and shear moduli of a packing of compliant grains",
+    "modes": "Bloch modes along the depth of a slab (dispersion): stable or growing",
+    "ensemble": "ensembles of disordered arrays on Dask: run, status, rows, export, summary",
+    "reproduce": "recompute the paper's claims and write an HTML/Markdown report",
+}
+
+#: :func:`build_parser`'s default: every command module imported and registered.
+ALL = "*"
+
+
+def command_of(argv: list[str]) -> str | None:
+    """The sub-command named in ``argv`` (None for none or an unknown one).
+
+    The top-level options (``--help``, ``--version``) take no value, so the command is
+    the first argument that is not an option.
+    """
+    names = {name for name, _module in COMMANDS}
+    for arg in argv:
+        if arg == "--":
+            return None
+        if arg.startswith("-"):
+            continue
+        return arg if arg in names else None
+    return None
+
+
+def build_parser(command: str | None = ALL) -> argparse.ArgumentParser:
+    """The top-level parser.
+
+    Parameters
+    ----------
+    command : str or None
+        :data:`ALL` (default): every sub-command fully registered (each command module
+        imported); a command's name: that one fully, the others listed by name and
+        :data:`HELP` only; None: only the list (``granstress --help`` imports no
+        command module).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     import importlib
 
     from granstress import __version__
@@ -100,8 +166,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"granstress {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
-    for _command, module in COMMANDS:
-        importlib.import_module(f".{module}", __name__).register(sub)
+    for name, module in COMMANDS:
+        if command == ALL or command == name or name not in HELP:
+            importlib.import_module(f".{module}", __name__).register(sub)
+        else:
+            sub.add_parser(name, help=HELP[name], add_help=False)
     return p
 
 
@@ -305,19 +374,21 @@ def _main(argv: list[str] | None) -> int:
     import warnings
 
     _guard_std_streams()
-    import numpy as np
-
     from granstress.cli.output import silence_stdout
 
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            parser = build_parser()
+            parser = build_parser(command_of(argv))
             args = parser.parse_args(argv)
             if not getattr(args, "func", None):
                 parser.print_help(sys.stderr)
                 return 2
-            rc = int(args.func(args) or 0)
+            import numpy as np  # the commands' numerics: imported once a command runs
+
+            with np.errstate(all="ignore"):
+                rc = int(args.func(args) or 0)
             if sys.stdout is not None:
                 sys.stdout.flush()
             return rc
