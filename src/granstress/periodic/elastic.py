@@ -25,8 +25,9 @@ pinned (``H_r``, whose null space is that of ``H`` modulo translations).
 
 Zero modes: rank decision
 -------------------------
-The eigenvalues of ``H_r`` are divided by the largest, ``lambda_max``; a relative
-eigenvalue of magnitude at most ``RANK_RTOL = 1e-8`` is a zero mode. Up to
+The eigenvalues of ``H_r`` are divided by the Gershgorin bound
+``max_i sum_j |H_ij|`` (at least the largest eigenvalue, and within a small factor of
+it); a relative eigenvalue of magnitude at most ``RANK_RTOL = 1e-8`` is a zero mode. Up to
 :data:`DENSE_MODES_LIMIT` unknowns every eigenvalue is computed (dense); beyond, the
 smallest-magnitude ones by shift-invert Lanczos about 0 with the sparse LU of
 ``H_r`` (in blocks of :data:`SPARSE_MODES` until one above the tolerance is found).
@@ -92,6 +93,9 @@ DENSE_MODES_LIMIT = 1500
 
 #: Block of smallest eigenvalues computed at a time on the sparse path.
 SPARSE_MODES = 8
+
+#: Relative accuracy of the eigenvalues of the sparse path (shift-invert Lanczos).
+SPARSE_MODES_RTOL = 1e-8
 
 
 def bulk_modulus(C: np.ndarray) -> float:
@@ -181,15 +185,32 @@ class ElasticSystem:
 
     @property
     def scale(self) -> float:
-        """``lambda_max`` of ``H_r`` (estimated on the sparse path)."""
+        """Gershgorin bound ``max_i sum_j |H_ij|`` on the largest eigenvalue of ``H``
+        (at least ``lambda_max``, and at most ``2 z_max k_max``)."""
         if "scale" not in self._cache:
-            self.modes()
+            self._cache["scale"] = float(np.max(abs(self.matrix).sum(axis=1), initial=0.0))
         return self._cache["scale"]
 
     def lu(self):
-        """The sparse LU of ``H_r`` (computed once)."""
+        """The sparse LU of ``H_r`` (computed once).
+
+        Symmetric mode (no pivoting off the diagonal) with the minimum-degree
+        ordering of ``H_r + H_r^T``; an exactly singular matrix falls back to
+        :func:`~granstress.core.linalg.sparse_lu` (partial pivoting, perturbed).
+        """
         if "lu" not in self._cache:
-            self._cache["lu"] = sparse_lu(self.pinned, max(self.scale, 1e-300))
+            from scipy.sparse.linalg import splu
+
+            try:
+                lu = splu(
+                    self.pinned,
+                    permc_spec="MMD_AT_PLUS_A",
+                    diag_pivot_thresh=0.0,
+                    options={"SymmetricMode": True},
+                )
+            except RuntimeError:
+                lu = sparse_lu(self.pinned, max(self.scale, 1e-300))
+            self._cache["lu"] = lu
         return self._cache["lu"]
 
     def modes(self, rtol: float = RANK_RTOL) -> tuple[RankDecision, int]:
@@ -200,23 +221,21 @@ class ElasticSystem:
         n = self.unknowns
         if n == 0:
             out = (RankDecision("pinned stiffness matrix", 0, 0, 0.0, None, None, rtol), 0)
-            self._cache["scale"] = 0.0
             self._cache[key] = out
             return out
+        top = self.scale
         if n <= DENSE_MODES_LIMIT:
             lam = np.linalg.eigvalsh(self.pinned.toarray())
-            top = float(np.max(np.abs(lam)))
-            self._cache["scale"] = top
         else:
-            lam, top = self._smallest(rtol)
+            lam = self._smallest(rtol * top)
         rel = lam / top if top > 0 else np.zeros_like(lam)
         unstable = int(np.count_nonzero(rel < -rtol))
         mags = np.sort(np.abs(rel))[::-1]
-        dec = decide_rank(mags, "pinned stiffness matrix H_r / lambda_max", n, rtol)
+        dec = decide_rank(mags, "pinned stiffness matrix H_r / Gershgorin bound", n, rtol)
         if n > DENSE_MODES_LIMIT:
             # only the smallest eigenvalues were computed: every other one is kept
             dec = RankDecision(
-                "pinned stiffness matrix H_r / lambda_max (sparse)",
+                "pinned stiffness matrix H_r / Gershgorin bound (sparse)",
                 n - (len(mags) - dec.rank),
                 n,
                 dec.tolerance,
@@ -228,15 +247,13 @@ class ElasticSystem:
         self._cache[key] = out
         return out
 
-    def _smallest(self, rtol: float) -> tuple[np.ndarray, float]:
-        """Smallest-magnitude eigenvalues of ``H_r`` (shift-invert about 0) and
-        ``lambda_max``, until one is above the zero-mode tolerance."""
+    def _smallest(self, cut: float) -> np.ndarray:
+        """Smallest-magnitude eigenvalues of ``H_r`` by shift-invert Lanczos about 0
+        (with :meth:`lu`), in growing blocks until one has magnitude above ``cut``."""
         from scipy.sparse.linalg import LinearOperator, eigsh
 
         A = self.pinned
         n = A.shape[0]
-        top = abs(float(eigsh(A, k=1, which="LM", return_eigenvectors=False, tol=1e-8)[0]))
-        self._cache["scale"] = top
         lu = self.lu()
         op = LinearOperator((n, n), matvec=lu.solve, dtype=float)
         k = SPARSE_MODES
@@ -244,11 +261,17 @@ class ElasticSystem:
         while True:
             k = min(k, n - 1)
             lam = eigsh(
-                A, k=k, sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False,
-                v0=rng.standard_normal(n), tol=1e-10,
+                A,
+                k=k,
+                sigma=0.0,
+                OPinv=op,
+                which="LM",
+                return_eigenvectors=False,
+                v0=rng.standard_normal(n),
+                tol=SPARSE_MODES_RTOL,
             )
-            if np.any(np.abs(lam) > rtol * top) or k >= n - 1:
-                return np.sort(lam), top
+            if np.any(np.abs(lam) > cut) or k >= n - 1:
+                return np.sort(lam)
             k *= 2
 
     def solve(self, loads: np.ndarray) -> np.ndarray:
