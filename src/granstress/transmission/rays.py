@@ -132,6 +132,18 @@ class Ray:
         """``{"direction", "share"}`` (the ``rays`` entries of ``respond --json``)."""
         return {"direction": list(self.direction), "share": self.share}
 
+    def __repr__(self) -> str:
+        where = ", ".join(f"{v:.4f}" for v in self.direction)
+        if self.angle_deg is not None:
+            where += f"; {self.angle_deg:.2f} deg"
+        elif self.polar_deg is not None:
+            where += f"; polar {self.polar_deg:.2f} deg"
+        kind = "predicted" if self.amplitude is not None else "measured"
+        flags = "".join(
+            [", tension" if self.tension else "", ", along the surface" if self.surface else ""]
+        )
+        return f"<Ray {kind} ({where}), share {self.share:.4g}{flags}>"
+
 
 @dataclass(frozen=True)
 class RayMeasurement:
@@ -156,6 +168,13 @@ class RayMeasurement:
     unassigned: float | None = None
     cuts_used: int | None = None
     weights: str | None = None
+
+    def __repr__(self) -> str:
+        shares = ", ".join(f"{r.share:.3g}" for r in self.rays)
+        extra = f", unassigned {self.unassigned:.2g}" if self.unassigned is not None else ""
+        cuts = f", {self.cuts_used} cuts" if self.cuts_used is not None else ""
+        note = f": {self.note}" if self.note else ""
+        return f"<RayMeasurement {len(self.rays)} ray(s) [shares {shares}]{extra}{cuts}{note}>"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (the ``ray_details`` of ``respond --json``)."""
