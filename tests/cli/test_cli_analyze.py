@@ -547,7 +547,7 @@ def test_bloch_scan_square_lattice(tmp_path: Path, capsys: pytest.CaptureFixture
         (["--bloch-scan", "x"], "--bloch-scan"),
         (["--bloch-plot", "p.png"], "--bloch-plot: needs --bloch-scan N"),
         (["--bloch-scan", "2", "--bloch-plot", "p.txt"], "--bloch-plot"),
-        (["--bloch-scan", "2", "--bloch-plot", "no/such/dir/p.png"], "cannot write"),
+        (["--bloch-scan", "2", "--bloch-plot", "no/such/dir/p.png"], "does not exist"),
     ],
 )
 def test_bloch_option_errors(

@@ -32,6 +32,7 @@ import math
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
@@ -40,6 +41,7 @@ from rich.console import Console, RenderableType
 from rich.table import Table
 from rich.text import Text
 
+from granstress.cli.common import Outputs, check_plot_path, emit
 from granstress.core.errors import AnalysisError, GranstressError, InputError
 from granstress.core.linalg import RANK_RTOL, SPARSE_ANALYSIS_LIMIT, RankDecision
 from granstress.core.serialize import dumps
@@ -167,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
     plot_to = getattr(args, "bloch_plot", None)
     if plot_to is not None and grid is None:
         raise InputError("--bloch-plot", "needs --bloch-scan N")
+    plot_path = check_plot_path(plot_to, "--bloch-plot", inputs=(args.file,))
     show = not getattr(args, "no_progress", False)
     with progress_reporter(array, enabled=show) as progress:
         an = _guarded(
@@ -186,12 +189,12 @@ def run(args: argparse.Namespace) -> int:
         text = _guarded(
             "writing the summary", lambda: summary(an, source=args.file, bloch=scan)
         )
-    if plot_to is not None and scan is not None:
-        save_bloch_plot(scan, plot_to)
-    for w in an.warnings:
-        print(f"granstress: warning: {w}", file=sys.stderr)
-    sys.stdout.write(text)
-    sys.stdout.flush()
+    with Outputs() as outputs:
+        if plot_path is not None and scan is not None:
+            save_bloch_plot(scan, plot_path, outputs)
+        for w in an.warnings:
+            print(f"granstress: warning: {w}", file=sys.stderr)
+        emit(text, outputs)
     return 0
 
 
@@ -199,32 +202,15 @@ def _bloch_solver(solver: str) -> str:
     return solver if solver in ("dense", "sparse") else "auto"
 
 
-def save_bloch_plot(scan: BlochScan, path: str) -> None:
-    """Draw the scan into ``path`` (format from the suffix), written atomically.
-
-    Raises
-    ------
-    InputError
-        For an unsupported suffix or a file that cannot be written.
-    """
-    import os
-    from pathlib import Path
-
+def save_bloch_plot(scan: BlochScan, path: Path, outputs: Outputs) -> None:
+    """Draw the scan and stage it at ``path`` (format from the suffix, checked by
+    :func:`granstress.cli.common.check_plot_path`); ``outputs`` moves it into place
+    after standard output was written."""
     from granstress.plot.bloch import plot_bloch
 
-    out = Path(path)
-    fmt = out.suffix.lower().lstrip(".")
-    if fmt not in ("png", "pdf", "svg"):
-        raise InputError("--bloch-plot", f"the file must end in .png, .pdf or .svg, got {path!r}")
     ax = _guarded("drawing the Bloch scan", lambda: plot_bloch(scan))
-    tmp = out.with_name(f".{out.name}.tmp")
-    try:
-        ax.figure.savefig(tmp, format=fmt, dpi=120)
-        os.replace(tmp, out)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise InputError("--bloch-plot", f"cannot write {path!r} ({exc.strerror or exc})") from None
+    fmt = path.suffix.lower().lstrip(".")
+    outputs.stage(path, lambda tmp: ax.figure.savefig(tmp, format=fmt, dpi=120), "--bloch-plot")
 
 
 # ---------------------------------------------------------------------- progress
@@ -517,6 +503,7 @@ def _bloch_section(scan: BlochScan) -> list[RenderableType]:
     if i is not None:
         q = ", ".join(f"{v:g}" for v in scan.fractional[i])
         t.add_row("min s_min(k), k != 0", _sci(scan.min_away), f"at q = ({q})")
+    t.add_row("s_min(k) on q = (t, ..., t)", "", scan.diagonal_summary())  # near-floppy band
     t.add_row(
         "tolerance",
         _sci(scan.tolerance),
