@@ -20,6 +20,33 @@ settings.register_profile("granstress", derandomize=True, deadline=None)
 settings.load_profile("granstress")
 
 
+#: Fixtures whose tests need the report's sections or the whole quick report: such a
+#: test is in the slow tier (the report computes every section, about half a minute).
+_REPORT_FIXTURES = frozenset({"quick_report", "quick_section", "section_alone"})
+
+#: Slow tests (measured above about 5 s on two cores) in files under restructuring now,
+#: marked here by node id until their files carry the marker themselves.
+_SLOW_ELSEWHERE = (
+    "tests/cli/test_hardening_reproduce.py::test_a_signal_during_the_report_removes",
+    "tests/cli/test_hardening_reproduce.py::test_a_signal_keeps_a_previous_report",
+    "tests/cli/test_hardening_reproduce.py::test_sigint_during_start_up_is_one_line",
+    "tests/cli/test_hardening_reproduce.py::test_sigint_during_the_heavy_imports",
+    "tests/model/packings/test_jamming.py::test_excess_contacts_grow_with_pressure",
+    "tests/model/packings/test_lammps_engine.py::test_lammps_and_numpy_agree_statistically",
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark the tests that need the report, and those listed in ``_SLOW_ELSEWHERE``,
+    ``slow`` (the fast tier, ``pytest -m "not slow"``, leaves them out)."""
+    slow = pytest.mark.slow
+    for item in items:
+        if _REPORT_FIXTURES & set(getattr(item, "fixturenames", ())) or item.nodeid.startswith(
+            _SLOW_ELSEWHERE
+        ):
+            item.add_marker(slow)
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)

@@ -115,6 +115,7 @@ def test_analyze_and_lattice_keys_are_documented(capsys: pytest.CaptureFixture[s
     assert not undocumented(found)
 
 
+@pytest.mark.slow
 def test_respond_and_modes_keys_are_documented(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -196,6 +197,7 @@ def test_readme_block_is_run() -> None:
     assert any(name.startswith("README.md#") for name, _ in BLOCKS)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "code"), BLOCKS, ids=[name for name, _ in BLOCKS])
 def test_python_block_runs(name: str, code: str, workdir: Path) -> None:
     done = subprocess.run(

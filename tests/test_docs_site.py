@@ -12,6 +12,9 @@ from pathlib import Path
 import pytest
 import yaml
 
+#: Each build of the site takes tens of seconds.
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 LAYERS = ("core", "model", "periodic", "transmission", "plot", "report", "cli")
 

@@ -82,6 +82,7 @@ def test_scaling_fit_leaves_out_small_pn2_and_zero_excess():
     assert math.isnan(bad.exponent)
 
 
+@pytest.mark.slow
 def test_isostatic_packing_forces_are_the_geometry_prediction():
     # a packing with a single self-stress: its forces are fixed by the geometry up to
     # scale, whatever the law; the least-norm distance agrees with periodic.forces

@@ -113,6 +113,7 @@ def test_gl_triangular_ray_angles_match_analysis():
         assert abs(p.share - m.share) < 1e-4
 
 
+@pytest.mark.slow
 def test_unseen_random_gl_arrays_agree_with_the_continuum():
     """Random GL triangular arrays (generator seeds 0..39), each cut along the layer
     vector chosen by ``stable_layer`` and about 40 lattice spacings deep: the rays
