@@ -49,16 +49,27 @@ Time reversal, ``E(-k) = conj(E(k))``, halves the work: ``s(k) = s(-k)``.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
 from granstress.core.errors import AnalysisError, InputError
+from granstress.core.estimates import Estimate, check_fits
 from granstress.model.array import PeriodicArray
 from granstress.periodic.equilibrium import DENSE_LIMIT, EquilibriumOperator
 
-__all__ = ["BLOCH_RTOL", "BlochScan", "bloch_scan", "displacement_singular_values"]
+__all__ = [
+    "BLOCH_RTOL",
+    "BlochLine",
+    "BlochScan",
+    "bloch_line",
+    "bloch_scan",
+    "bloch_scan_estimate",
+    "displacement_singular_values",
+]
 
 #: Relative tolerance under which a singular value of E(k) counts as a zero mode.
 BLOCH_RTOL = 1e-8
@@ -203,6 +214,23 @@ class BlochScan:
         """Whether the gap is wide (ratio above ``1/sqrt(rtol)``)."""
         return bool(self.gap_ratio > 1.0 / np.sqrt(self.rtol))
 
+    @property
+    def diagonal(self) -> np.ndarray:
+        """Indices of the grid points on the body diagonal q = (t, ..., t), k != 0,
+        by increasing t (where a near-floppy band of fcc cells lies)."""
+        f = self.fractional
+        on = self.away & np.all(np.isclose(f, f[:, :1]), axis=1)
+        idx = np.flatnonzero(on)
+        return idx[np.argsort(f[idx, 0])]
+
+    def diagonal_summary(self) -> str:
+        """One line: s_min(k) on the body diagonal (min, max; or that it has no point)."""
+        idx = self.diagonal
+        if not idx.size:
+            return "no grid point with k != 0 on q = (t, ..., t)"
+        v = self.smallest[idx]
+        return f"{float(np.min(v)):.3g} to {float(np.max(v)):.3g} over {idx.size} point(s)"
+
     def image(self) -> np.ndarray:
         """s_min(k) as an array of shape (N,) * d, axes the reciprocal directions."""
         return self.smallest.reshape((self.grid,) * self.dimension)
@@ -248,6 +276,10 @@ class BlochScan:
             "largest_dropped": self.largest_dropped,
             "gap_ratio": None if not np.isfinite(r) else r,
             "clear": self.clear,
+            "diagonal": {
+                "t": self.fractional[self.diagonal, 0].tolist(),
+                "smallest_singular_values": self.smallest[self.diagonal].tolist(),
+            },
         }
         if points:
             out["fractional_wavevectors"] = self.fractional.tolist()
@@ -397,12 +429,83 @@ def _canonical(j: np.ndarray, N: int) -> np.ndarray:
     return np.minimum(idx, neg), idx
 
 
+#: Cost model of one wavevector of the scan: the complex dense SVD runs at about
+#: _DENSE_FLOPS (16 m n min(m, n) flops, values only), the sparse path costs
+#: _SPARSE_SECONDS plus _SPARSE_ENTRY_SECONDS per entry of the LU factors of E E^H,
+#: whose fill over E E^H is about 0.5 log2(m) in 2D (measured 2.6, 3.9 and 5.4 on
+#: jammed disk packings of 63, 252 and 1020 grains, m = 126 to 2040) and assumed to
+#: grow as 0.5 m^(1/3) in 3D (nested-dissection fill). With one BLAS thread on a
+#: busy machine (load average 14-16 on 2 cores) whole scans of those packings took
+#: 0.5 to 2 times the estimate (64 disks, 16^2 grid: 5.0 s against 2.5 s; 252 disks,
+#: 4^2: 1.3 s against 1.5 s; 1020 disks, 2^2: 1.8 s against 2.7 s).
+_DENSE_FLOPS = 2e9
+_SPARSE_SECONDS = 0.03
+_SPARSE_ENTRY_SECONDS = 4e-6
+
+
+def _distinct_points(N: int, d: int) -> int:
+    """Grid points computed by the scan: one of every pair k, -k."""
+    j = np.rint(grid_points(N, d) * N).astype(np.int64)
+    return int(np.unique(_canonical(j, N)[0]).size)
+
+
+def bloch_scan_estimate(
+    array: PeriodicArray, N: int, solver: str = "auto", n_values: int = N_VALUES
+) -> Estimate:
+    """Memory and time of :func:`bloch_scan`, before it starts.
+
+    The scan computes one point of every pair ``k, -k`` of the ``N^d`` grid; each is
+    a dense SVD of the ``m x n`` complex E(k) (memory ``3 x 16 m n`` bytes: the
+    matrix, the copy LAPACK works on and its workspace) or, on the sparse path, a
+    sparse LU of ``E E^H`` and a few Lanczos vectors (the LU's size from the
+    pattern of ``E(0) E(0)^T`` and the fill model above). Points are computed one
+    after the other, so the memory is that of one point plus the results.
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        The array.
+    N : int
+        Grid points per reciprocal direction.
+    solver : {"auto", "dense", "sparse"}
+        As in :func:`bloch_scan`.
+    n_values : int
+        Singular values kept per point.
+
+    Returns
+    -------
+    Estimate
+    """
+    d = array.dimension
+    m = array.n_equations
+    n = array.n_unknowns
+    P = _distinct_points(int(N), d)
+    dense = solver == "dense" or (solver == "auto" and n <= DENSE_LIMIT)
+    if dense or m <= n_values + d + 2:
+        per_bytes = 3.0 * 16.0 * m * n
+        per_seconds = 16.0 * m * n * min(m, n) / _DENSE_FLOPS + 1e-4
+        how = f"dense SVDs of {m} x {n}"
+    else:
+        E0 = EquilibriumOperator(array).matrix(None, sparse=True)
+        nnz_h = float((E0 @ E0.T).nnz)
+        fill = 0.5 * math.log2(max(m, 2)) if d == 2 else 0.5 * m ** (1.0 / 3.0)
+        lu = max(fill, 1.0) * nnz_h
+        vectors = 2 * (n_values + d) + 20
+        per_bytes = 40.0 * lu + 32.0 * nnz_h + 3.0 * 16.0 * m * vectors
+        per_seconds = _SPARSE_SECONDS + _SPARSE_ENTRY_SECONDS * lu
+        how = f"sparse LUs of {m} x {m} (about {lu:.3g} entries)"
+    results = float(N) ** d * (n_values + 2 * d) * 8.0 * 2
+    what = f"a Bloch scan of {P} wavevectors ({N}^{d} grid, {how})"
+    return Estimate(what, per_bytes + results, (P + 1) * per_seconds)
+
+
 def bloch_scan(
     array: PeriodicArray,
     N: int,
     rtol: float = BLOCH_RTOL,
     solver: str = "auto",
     n_values: int = N_VALUES,
+    progress: Callable[[str, float], None] | None = None,
 ) -> BlochScan:
     """Smallest singular values of E(k) over an ``N^d`` Brillouin-zone grid.
 
@@ -419,6 +522,9 @@ def bloch_scan(
         See :func:`displacement_singular_values`.
     n_values : int
         Singular values kept per point (at least 1).
+    progress : callable, optional
+        ``progress(stage, fraction)``, called after every computed wavevector
+        (``"Bloch scan"``, the fraction of the distinct points done).
 
     Returns
     -------
@@ -427,7 +533,10 @@ def bloch_scan(
     Raises
     ------
     InputError
-        For a grid size or tolerance out of range, or an unknown solver.
+        For a grid size or tolerance out of range, or an unknown solver; a scan
+        that cannot fit in the memory available or would take longer than
+        :data:`~granstress.core.estimates.MAX_SECONDS` (:func:`bloch_scan_estimate`,
+        checked before anything is computed).
     """
     if isinstance(N, bool) or not isinstance(N, int | np.integer) or not 1 <= N <= MAX_GRID:
         raise InputError(
@@ -439,6 +548,11 @@ def bloch_scan(
         raise InputError("solver", f"must be auto, dense or sparse, got {solver!r}")
     n_values = max(int(n_values), 1)
     N = int(N)
+    check_fits(
+        bloch_scan_estimate(array, N, solver, n_values),
+        "bloch_scan",
+        "use a smaller grid (or the sparse solver for a large cell)",
+    )
     a = array
     d = a.dimension
     m = a.n_equations
@@ -462,6 +576,7 @@ def bloch_scan(
     B = reciprocal(a)
     kvec = frac @ B
     P = len(frac)
+    distinct = int(np.unique(rep).size)
     vals = np.full((P, n_values), np.nan)
     by_index = {int(i): p for p, i in enumerate(idx)}
     done: dict[int, np.ndarray] = {}
@@ -484,6 +599,8 @@ def bloch_scan(
         row[: len(s)] = s
         done[r] = row
         vals[p] = row
+        if progress is not None:
+            progress("Bloch scan", len(done) / distinct)
     zero = np.sum(np.nan_to_num(vals, nan=np.inf) <= tol, axis=1).astype(np.int64)
     return BlochScan(
         grid=N,
@@ -498,3 +615,111 @@ def bloch_scan(
         solver="dense" if dense else "sparse",
         counting_zero_modes=max(m - a.n_unknowns, 0),
     )
+
+
+@dataclass(frozen=True)
+class BlochLine:
+    """The smallest singular values of E(k) along a line ``q = t * direction``.
+
+    Attributes
+    ----------
+    direction : ndarray, shape (d,)
+        The line's direction in reciprocal-lattice coordinates (``(1, 1, 1)``:
+        the body diagonal, ``k = t (b1 + b2 + b3)``).
+    t : ndarray, shape (P,)
+        Positions along the line, in [0, 1] (``t = 0`` is k = 0; ``t = 1`` is a
+        reciprocal lattice vector, equivalent to k = 0).
+    singular_values : ndarray, shape (P,)
+        s_min(k) on the displacement side; at k = 0 (and at any t equivalent to it)
+        the smallest after dropping the d translations.
+    torque_scale : float
+        Factor on the torque rows (1: the array's own E(k); ``1/n`` reproduces the
+        torque rows of an ``n x n x n`` supercell, whose length scale is n times
+        the cell's, so that the values are those of the supercell's E(0)).
+    """
+
+    direction: np.ndarray
+    t: np.ndarray
+    singular_values: np.ndarray
+    torque_scale: float = 1.0
+
+    @property
+    def flatness(self) -> float:
+        """max/min of s_min over the points with k != 0 (1 for a perfectly flat band)."""
+        ok = (self.t % 1.0) != 0
+        v = self.singular_values[ok]
+        return float(np.max(v) / np.min(v)) if v.size and np.min(v) > 0 else float("inf")
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {
+            "direction": self.direction.tolist(),
+            "t": self.t.tolist(),
+            "smallest_singular_values": self.singular_values.tolist(),
+            "torque_scale": self.torque_scale,
+            "flatness": self.flatness,
+        }
+
+    def __repr__(self) -> str:
+        v = self.singular_values[(self.t % 1.0) != 0]
+        lo = f"{np.min(v):.3g}" if v.size else "-"
+        hi = f"{np.max(v):.3g}" if v.size else "-"
+        return (
+            f"BlochLine(q = t*{tuple(float(x) for x in self.direction)}, {len(self.t)} points, "
+            f"s_min {lo} to {hi} away from k = 0)"
+        )
+
+
+def bloch_line(
+    array: PeriodicArray,
+    direction=None,
+    t=None,
+    torque_scale: float = 1.0,
+) -> BlochLine:
+    """s_min(k) of E(k) along ``q = t * direction`` (reciprocal-lattice coordinates).
+
+    A flat low line is a *near-floppy band*: a displacement field modulated along
+    that direction that costs almost nothing at every wavelength, which a supercell
+    commensurate with the line carries as a small singular value of its E(0).
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        A cell small enough for dense SVDs (a primitive cell).
+    direction : array_like of length d, optional
+        Default: all ones (the body diagonal, q ~ (1, 1, 1) in 3D).
+    t : array_like, optional
+        Positions along the line (default 33 points from 0 to 1).
+    torque_scale : float
+        Factor on the torque rows (see :class:`BlochLine`).
+
+    Returns
+    -------
+    BlochLine
+
+    Raises
+    ------
+    InputError
+        A direction of the wrong length or zero, or a non-positive torque scale.
+    """
+    a = array
+    d = a.dimension
+    direction = np.ones(d) if direction is None else np.asarray(direction, dtype=float)
+    if direction.shape != (d,) or not np.all(np.isfinite(direction)) or not np.any(direction):
+        raise InputError("direction", f"must be {d} finite numbers, not all zero")
+    if not (np.isfinite(torque_scale) and torque_scale > 0):
+        raise InputError("torque_scale", f"must be positive, got {torque_scale!r}")
+    t = np.linspace(0.0, 1.0, 33) if t is None else np.asarray(t, dtype=float).ravel()
+    op = EquilibriumOperator(a)
+    m = a.n_equations
+    scale = np.ones(m)
+    scale[a.n_grains * d :] = torque_scale
+    B = reciprocal(a)
+    vals = np.empty(len(t))
+    for i, ti in enumerate(t):
+        q = ti * direction
+        at0 = bool(np.allclose(q, np.rint(q), rtol=0.0, atol=1e-12))
+        E = op.matrix(None if at0 else q @ B, sparse=False)
+        s = _dense_values(scale[:, None] * E, m)
+        vals[i] = s[d] if at0 else s[0]
+    return BlochLine(direction, t, vals, float(torque_scale))
