@@ -63,7 +63,9 @@ from granstress.periodic.equilibrium import DENSE_LIMIT, EquilibriumOperator
 
 __all__ = [
     "BLOCH_RTOL",
+    "BlochLine",
     "BlochScan",
+    "bloch_line",
     "bloch_scan",
     "bloch_scan_estimate",
     "displacement_singular_values",
@@ -212,6 +214,23 @@ class BlochScan:
         """Whether the gap is wide (ratio above ``1/sqrt(rtol)``)."""
         return bool(self.gap_ratio > 1.0 / np.sqrt(self.rtol))
 
+    @property
+    def diagonal(self) -> np.ndarray:
+        """Indices of the grid points on the body diagonal q = (t, ..., t), k != 0,
+        by increasing t (where a near-floppy band of fcc cells lies)."""
+        f = self.fractional
+        on = self.away & np.all(np.isclose(f, f[:, :1]), axis=1)
+        idx = np.flatnonzero(on)
+        return idx[np.argsort(f[idx, 0])]
+
+    def diagonal_summary(self) -> str:
+        """One line: s_min(k) on the body diagonal (min, max; or that it has no point)."""
+        idx = self.diagonal
+        if not idx.size:
+            return "no grid point with k != 0 on q = (t, ..., t)"
+        v = self.smallest[idx]
+        return f"{float(np.min(v)):.3g} to {float(np.max(v)):.3g} over {idx.size} point(s)"
+
     def image(self) -> np.ndarray:
         """s_min(k) as an array of shape (N,) * d, axes the reciprocal directions."""
         return self.smallest.reshape((self.grid,) * self.dimension)
@@ -257,6 +276,10 @@ class BlochScan:
             "largest_dropped": self.largest_dropped,
             "gap_ratio": None if not np.isfinite(r) else r,
             "clear": self.clear,
+            "diagonal": {
+                "t": self.fractional[self.diagonal, 0].tolist(),
+                "smallest_singular_values": self.smallest[self.diagonal].tolist(),
+            },
         }
         if points:
             out["fractional_wavevectors"] = self.fractional.tolist()
@@ -592,3 +615,111 @@ def bloch_scan(
         solver="dense" if dense else "sparse",
         counting_zero_modes=max(m - a.n_unknowns, 0),
     )
+
+
+@dataclass(frozen=True)
+class BlochLine:
+    """The smallest singular values of E(k) along a line ``q = t * direction``.
+
+    Attributes
+    ----------
+    direction : ndarray, shape (d,)
+        The line's direction in reciprocal-lattice coordinates (``(1, 1, 1)``:
+        the body diagonal, ``k = t (b1 + b2 + b3)``).
+    t : ndarray, shape (P,)
+        Positions along the line, in [0, 1] (``t = 0`` is k = 0; ``t = 1`` is a
+        reciprocal lattice vector, equivalent to k = 0).
+    singular_values : ndarray, shape (P,)
+        s_min(k) on the displacement side; at k = 0 (and at any t equivalent to it)
+        the smallest after dropping the d translations.
+    torque_scale : float
+        Factor on the torque rows (1: the array's own E(k); ``1/n`` reproduces the
+        torque rows of an ``n x n x n`` supercell, whose length scale is n times
+        the cell's, so that the values are those of the supercell's E(0)).
+    """
+
+    direction: np.ndarray
+    t: np.ndarray
+    singular_values: np.ndarray
+    torque_scale: float = 1.0
+
+    @property
+    def flatness(self) -> float:
+        """max/min of s_min over the points with k != 0 (1 for a perfectly flat band)."""
+        ok = (self.t % 1.0) != 0
+        v = self.singular_values[ok]
+        return float(np.max(v) / np.min(v)) if v.size and np.min(v) > 0 else float("inf")
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {
+            "direction": self.direction.tolist(),
+            "t": self.t.tolist(),
+            "smallest_singular_values": self.singular_values.tolist(),
+            "torque_scale": self.torque_scale,
+            "flatness": self.flatness,
+        }
+
+    def __repr__(self) -> str:
+        v = self.singular_values[(self.t % 1.0) != 0]
+        lo = f"{np.min(v):.3g}" if v.size else "-"
+        hi = f"{np.max(v):.3g}" if v.size else "-"
+        return (
+            f"BlochLine(q = t*{tuple(float(x) for x in self.direction)}, {len(self.t)} points, "
+            f"s_min {lo} to {hi} away from k = 0)"
+        )
+
+
+def bloch_line(
+    array: PeriodicArray,
+    direction=None,
+    t=None,
+    torque_scale: float = 1.0,
+) -> BlochLine:
+    """s_min(k) of E(k) along ``q = t * direction`` (reciprocal-lattice coordinates).
+
+    A flat low line is a *near-floppy band*: a displacement field modulated along
+    that direction that costs almost nothing at every wavelength, which a supercell
+    commensurate with the line carries as a small singular value of its E(0).
+
+    Parameters
+    ----------
+    array : PeriodicArray
+        A cell small enough for dense SVDs (a primitive cell).
+    direction : array_like of length d, optional
+        Default: all ones (the body diagonal, q ~ (1, 1, 1) in 3D).
+    t : array_like, optional
+        Positions along the line (default 33 points from 0 to 1).
+    torque_scale : float
+        Factor on the torque rows (see :class:`BlochLine`).
+
+    Returns
+    -------
+    BlochLine
+
+    Raises
+    ------
+    InputError
+        A direction of the wrong length or zero, or a non-positive torque scale.
+    """
+    a = array
+    d = a.dimension
+    direction = np.ones(d) if direction is None else np.asarray(direction, dtype=float)
+    if direction.shape != (d,) or not np.all(np.isfinite(direction)) or not np.any(direction):
+        raise InputError("direction", f"must be {d} finite numbers, not all zero")
+    if not (np.isfinite(torque_scale) and torque_scale > 0):
+        raise InputError("torque_scale", f"must be positive, got {torque_scale!r}")
+    t = np.linspace(0.0, 1.0, 33) if t is None else np.asarray(t, dtype=float).ravel()
+    op = EquilibriumOperator(a)
+    m = a.n_equations
+    scale = np.ones(m)
+    scale[a.n_grains * d :] = torque_scale
+    B = reciprocal(a)
+    vals = np.empty(len(t))
+    for i, ti in enumerate(t):
+        q = ti * direction
+        at0 = bool(np.allclose(q, np.rint(q), rtol=0.0, atol=1e-12))
+        E = op.matrix(None if at0 else q @ B, sparse=False)
+        s = _dense_values(scale[:, None] * E, m)
+        vals[i] = s[d] if at0 else s[0]
+    return BlochLine(direction, t, vals, float(torque_scale))
