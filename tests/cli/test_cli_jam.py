@@ -137,3 +137,85 @@ def test_console_script_plain_progress(tmp_path: Path):
         timeout=120,
     )
     assert proc.returncode == 0 and proc.stderr == ""
+
+
+@pytest.mark.parametrize("where", ["missing", "under_file", "folder", "proc"])
+def test_output_path_is_checked_before_jamming(tmp_path: Path, capsys, where):
+    # 10^9 grains would be refused by the memory estimate: the -o error comes first
+    target = {
+        "missing": tmp_path / "no" / "x.json",
+        "under_file": tmp_path / "file.json" / "x.json",
+        "folder": tmp_path / "dir.json",
+        "proc": Path("/proc/granstress-jam.json"),
+    }[where]
+    (tmp_path / "file.json").write_text("{}")
+    (tmp_path / "dir.json").mkdir()
+    argv = ["jam", "--dimension", "2", "--grains", "1e9", "--pressure", "1e-3", "-o", str(target)]
+    rc, out, err = run_main(argv, capsys)
+    assert rc == 2 and out == ""
+    assert err.startswith("granstress: error: -o:"), err
+    assert len(err.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dir.json", "file.json"]
+
+
+def test_output_mode_is_that_of_a_new_file(tmp_path: Path, capsys):
+    import os
+    import stat
+
+    out_file = tmp_path / "m.json"
+    old = os.umask(0o022)
+    try:
+        rc, out, err = run_main([*BASE, "-o", str(out_file)], capsys)
+    finally:
+        os.umask(old)
+    assert rc == 0, err
+    assert stat.S_IMODE(out_file.stat().st_mode) == 0o644
+
+
+def test_huge_grain_count_is_refused_with_an_estimate(tmp_path: Path, capsys):
+    out_file = tmp_path / "big.json"
+    argv = ["jam", "--dimension", "2", "--grains", "1e9", "--pressure", "1e-3", "-o", str(out_file)]
+    rc, out, err = run_main(argv, capsys)
+    assert rc == 2 and out == ""
+    assert "grains:" in err and "memory" in err and ("GiB" in err or "TiB" in err)
+    assert len(err.strip().splitlines()) == 1
+    assert not out_file.exists()
+
+
+def test_pressure_below_the_floor_is_refused_with_the_reason(tmp_path: Path, capsys):
+    out_file = tmp_path / "low.json"
+    rc, out, err = run_main([*BASE[:-1], "1e-300", "-o", str(out_file)], capsys)
+    assert rc == 2 and out == ""
+    assert "pressure: must be at least" in err and "round-off" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_a_bound_of_the_search_ends_with_what_was_reached(tmp_path: Path, capsys):
+    out_file = tmp_path / "b.json"
+    rc, out, err = run_main([*BASE, "-o", str(out_file), "--max-minimisations", "1"], capsys)
+    assert rc == 2 and out == ""
+    assert "bound of 1 minimisations" in err and "reached p =" in err and "residual" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out_file.exists()
+
+
+def test_output_carries_the_interaction_and_stiffness(tmp_path: Path, capsys):
+    out_file = tmp_path / "i.json"
+    rc, out, err = run_main([*BASE, "-o", str(out_file), "--law", "hertz", "--json"], capsys)
+    assert rc == 0, err
+    doc = json.loads(out_file.read_text())
+    assert doc["interaction"]["law"] == "hertz"
+    assert doc["interaction"]["exponent"] == 2.5
+    array = load_array(out_file)
+    assert array.interaction is not None and array.interaction.exponent == 2.5
+    # the stiffness is the Hertz law's, d^2U/dr^2 = (3/2) (1/s^2) (1 - r/s)**(1/2)
+    branch = (
+        array.centers[array.between[:, 1]]
+        + array.offsets @ array.lattice
+        - array.centers[array.between[:, 0]]
+    )
+    s = array.radii[array.between[:, 0]] + array.radii[array.between[:, 1]]
+    ov = 1 - np.linalg.norm(branch, axis=1) / s
+    kn = np.asarray(array.stiffness)[:, 0]
+    assert np.allclose(kn, 1.5 * np.sqrt(ov) / s**2, rtol=1e-9)
+    assert json.loads(out)["interaction"] == {"law": "hertz", "exponent": 2.5, "energy_scale": 1.0}

@@ -1,65 +1,57 @@
 """``granstress jam --dimension D --grains N --pressure P -o OUT.json [options]``.
 
 Generates a jammed packing of soft frictionless disks (D = 2) or spheres (D = 3)
-at the pressure P (O'Hern et al. protocol, :mod:`granstress.model.packings.jamming`)
-and writes its backbone (rattlers removed) with the measured normal contact forces
-as an array file. ``--engine lammps`` runs the same protocol in LAMMPS
-(:mod:`granstress.model.packings.lammps_engine`, the ``lammps`` extra) and, with
-``--friction MU``, makes frictional DEM packings.
+at the pressure P (O'Hern et al. protocol, :func:`granstress.model.packings.jamming.jam`,
+which also picks the engine and checks friction) and writes its backbone (rattlers
+removed) with the measured normal contact forces, the interaction record and the
+law's contact stiffnesses as an array file. ``--engine lammps`` runs the same protocol
+in LAMMPS (:mod:`granstress.model.packings.lammps_engine`, the ``lammps`` extra) and,
+with ``--friction MU``, makes frictional DEM packings.
+
+The output path is checked before any work (a missing folder, a path under a file,
+a folder, a special file system: one line, exit code 2), and so is the request
+(:func:`~granstress.model.packings.jamming.check_jam_request`: the pressure floor,
+the memory estimate). The search is bounded (``--max-minimisations``,
+``--max-seconds``); reaching a bound is a one-line error with what was reached.
 
 Standard output: a short summary, or with ``--json`` the
 :meth:`~granstress.model.packings.jamming.JamResult.to_dict` of the result
 (``pressure``, ``packing_fraction``, ``grains``, ``rattlers``, ``contacts``,
-``excess_contacts``, ...). Progress goes to standard error: a rich status line on a
-terminal, one plain line per minimisation for more than ``PLAIN_PROGRESS_GRAINS``
-grains otherwise, nothing with ``--no-progress``. The file is written atomically
-after the whole packing is made: a failure leaves nothing behind.
+``excess_contacts``, ...). Progress goes to standard error: a bar on a terminal,
+one plain line per minimisation (with an estimate of the time left) for more than
+``PLAIN_PROGRESS_GRAINS`` grains otherwise, nothing with ``--no-progress``. The file
+is written atomically (mode ``0o666 & ~umask``, as ``import`` writes) after the whole
+packing is made: a failure leaves nothing behind.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import math
-import sys
-import time
-from collections.abc import Iterator
-from typing import Any
 
-from granstress.core.errors import InputError
+from granstress.cli.common import (
+    Outputs,
+    Progress,
+    add_no_progress,
+    check_output_path,
+    parse_float,
+    parse_int,
+    write_stdout,
+)
 from granstress.core.serialize import dumps
-from granstress.model.io import dumps_array
-from granstress.model.packings.export import atomic_path
 from granstress.model.packings.jamming import (
     DEFAULT_POLYDISPERSITY,
+    ENGINES,
     LAWS,
+    MAX_MINIMISATIONS,
+    MAX_SECONDS,
     JamResult,
-    ProgressFn,
+    check_jam_request,
     jam,
+    jam_estimate,
 )
 
 #: Without a terminal, runs with more grains than this report one line per minimisation.
 PLAIN_PROGRESS_GRAINS = 2000
-
-
-def _positive(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return v
-
-
-def _nonnegative(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"must be a non-negative number, got {text!r}")
-    return v
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -81,10 +73,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "at round-off; writes the backbone with its contact forces.",
     )
     p.add_argument("--dimension", type=int, choices=(2, 3), required=True, help="2 or 3")
-    p.add_argument("--grains", type=int, required=True, metavar="N", help="number of grains")
+    p.add_argument("--grains", required=True, metavar="N", help="number of grains")
     p.add_argument(
         "--pressure",
-        type=_positive,
         required=True,
         metavar="P",
         help="target pressure, in units of eps / d_small^D (0 < P < 1)",
@@ -96,80 +87,64 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--polydispersity",
-        type=_positive,
-        default=DEFAULT_POLYDISPERSITY,
+        default=str(DEFAULT_POLYDISPERSITY),
         metavar="X",
         help=f"large over small diameter, 1 <= X <= 3 (default {DEFAULT_POLYDISPERSITY})",
     )
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--seed", default="0", metavar="S", help="random seed (default 0)")
     p.add_argument(
         "--engine",
-        choices=("numpy", "lammps"),
-        default="numpy",
-        help="numpy (built in, default) or lammps (the granstress[lammps] extra)",
+        choices=ENGINES,
+        default="numba",
+        help="numba (compiled, default), numpy (the same in pure numpy) or lammps "
+        "(the granstress[lammps] extra)",
     )
     p.add_argument(
         "--friction",
-        type=_nonnegative,
-        default=0.0,
+        default="0",
         metavar="MU",
         help="friction coefficient of a frictional DEM packing (--engine lammps only)",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress output on stderr")
+    p.add_argument(
+        "--max-minimisations",
+        default=str(MAX_MINIMISATIONS),
+        metavar="K",
+        help=f"bound of the pressure search: minimisations (default {MAX_MINIMISATIONS})",
+    )
+    p.add_argument(
+        "--max-seconds",
+        default=f"{MAX_SECONDS:g}",
+        metavar="T",
+        help=f"bound of the pressure search: wall-clock seconds (default {MAX_SECONDS:g})",
+    )
+    add_no_progress(p)
     p.set_defaults(func=run)
     return p
 
 
-@contextlib.contextmanager
-def progress_reporter(grains: int, enabled: bool = True, stream: Any = None) -> Iterator:
-    """A ``progress(stage, fraction)`` callback on standard error (or None).
-
-    A rich status line when the stream is a terminal; one plain line per
-    minimisation, with the elapsed time, for more than ``PLAIN_PROGRESS_GRAINS``
-    grains; nothing otherwise.
-    """
-    out = sys.stderr if stream is None else stream
-    tty = bool(getattr(out, "isatty", lambda: False)())
-    if not enabled or not (tty or grains > PLAIN_PROGRESS_GRAINS):
-        yield None
-        return
-    t0 = time.perf_counter()
-    if not tty:
-
-        def plain(stage: str, fraction: float) -> None:
-            print(
-                f"granstress jam: {stage} ({time.perf_counter() - t0:.1f} s)",
-                file=out,
-                flush=True,
-            )
-
-        yield plain
-        return
-    from rich.console import Console
-
-    console = Console(file=out, highlight=False)
-    with console.status(f"jamming {grains} grains") as status:
-
-        def live(stage: str, fraction: float) -> None:
-            status.update(f"jamming {grains} grains: {stage}, {time.perf_counter() - t0:.1f} s")
-
-        yield live
-
-
-def make_packing(args: argparse.Namespace, progress: ProgressFn | None) -> JamResult:
-    """Run the engine the options name."""
-    if args.friction and args.engine != "lammps":
-        raise InputError("--friction", "frictional packings need --engine lammps")
-    kwargs = dict(
-        law=args.law, polydispersity=args.polydispersity, seed=args.seed, progress=progress
+def jam_request(args: argparse.Namespace) -> dict:
+    """The options parsed into the arguments of :func:`jam`, checked
+    (:func:`check_jam_request`) before any work."""
+    req = dict(
+        dimension=args.dimension,
+        grains=parse_int(args.grains, "--grains", low=2),
+        pressure=parse_float(args.pressure, "--pressure", positive=True),
+        law=args.law,
+        polydispersity=parse_float(args.polydispersity, "--polydispersity", positive=True),
+        engine=args.engine,
+        friction=parse_float(args.friction, "--friction", low=0.0),
     )
-    if args.engine == "lammps":
-        from granstress.model.packings.lammps_engine import jam_lammps
+    check_jam_request(**req)
+    return req | dict(
+        seed=parse_int(args.seed, "--seed", low=0),
+        max_minimisations=parse_int(args.max_minimisations, "--max-minimisations", low=1),
+        max_seconds=parse_float(args.max_seconds, "--max-seconds", positive=True),
+    )
 
-        return jam_lammps(
-            args.dimension, args.grains, args.pressure, friction=args.friction, **kwargs
-        )
-    return jam(args.dimension, args.grains, args.pressure, **kwargs)
+
+def make_packing(args: argparse.Namespace, progress=None) -> JamResult:
+    """Parse the options, check the request and run :func:`jam`."""
+    return jam(**jam_request(args), progress=progress)
 
 
 def summary(result: JamResult, path: str) -> str:
@@ -195,15 +170,24 @@ def run(args: argparse.Namespace) -> int:
     int
         0 on success (errors are raised as GranstressError).
     """
-    if not args.output.endswith(".json"):
-        raise InputError("--output", f"must be a .json file, got {args.output!r}")
-    show = not args.no_progress
-    with progress_reporter(args.grains, enabled=show) as progress:
-        result = make_packing(args, progress)
+    target = check_output_path(args.output, "-o", (".json",))
+    req = jam_request(args)
+    grains = req["grains"]
+    with Progress(
+        "jam",
+        estimate=jam_estimate(args.dimension, grains),
+        enabled=not args.no_progress,
+        plain=grains > PLAIN_PROGRESS_GRAINS,
+        stage="starting",
+    ) as progress:
+        result = jam(**req, progress=progress)
+    from granstress.model.io import dumps_array
+
     text = dumps_array(result.to_array())
+    text = text if text.endswith("\n") else text + "\n"
     report = dumps(result) if args.json else summary(result, args.output)
-    with atomic_path(args.output) as tmp:
-        tmp.write_text(text if text.endswith("\n") else text + "\n")
-    sys.stdout.write(report)
-    sys.stdout.flush()
+    with Outputs() as outputs:
+        outputs.stage(target, lambda tmp: tmp.write_text(text), "-o")
+        write_stdout(report if report.endswith("\n") else report + "\n")
+        outputs.commit()
     return 0

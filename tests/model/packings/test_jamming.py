@@ -180,3 +180,59 @@ def test_bad_inputs(kwargs, field):
     with pytest.raises(InputError) as exc:
         J.jam(**args)
     assert exc.value.field == field
+
+
+def test_compiled_forces_match_the_numpy_forces():
+    from granstress.model.packings import jamkernels as K
+
+    rng = np.random.default_rng(1)
+    for d, law in ((2, "harmonic"), (3, "hertz")):
+        radii = J.bidisperse_radii(60)
+        L = J.box_for_fraction(radii, d, 0.9 if d == 2 else 0.7)
+        system = J.SoftDisks(radii, L, J.LAWS[law], d)
+        x = rng.uniform(0, L, (60, d))
+        pi, pj, inv_s, _ = system.neighbours(x)
+        F = np.empty_like(x)
+        energy, fsum, nc = K.pair_forces(x, pi, pj, inv_s, L, J.LAWS[law], F)
+        c = system.contacts(x)
+        assert nc == len(c["f"]) > 0
+        assert np.allclose(F, system.net_forces(x, c), rtol=1e-12, atol=1e-15)
+        assert energy == pytest.approx(system.energy(c), rel=1e-12)
+        assert fsum / nc == pytest.approx(np.mean(c["f"]), rel=1e-12)
+
+
+@pytest.mark.parametrize("engine", ["numba", "numpy"])
+def test_both_builtin_engines_jam_to_roundoff(engine):
+    r = J.jam(2, 48, 1e-3, seed=6, engine=engine)
+    assert r.engine == engine
+    assert abs(r.pressure / 1e-3 - 1) <= J.PRESSURE_RTOL
+    assert r.residual < 1e-9
+    assert r.exponent == 2.0 and r.energy_scale == 1.0
+
+
+def test_pressure_floor_refuses_unresolvable_pressures():
+    floor = J.pressure_floor(2, 256)
+    assert 0 < floor < 1e-8
+    # more grains: a larger box, coarser positions, a higher floor
+    assert J.pressure_floor(2, 10_000) > floor
+    with pytest.raises(InputError) as exc:
+        J.jam(2, 256, 1e-300)
+    assert exc.value.field == "pressure" and "round-off" in exc.value.message
+    assert f"{floor:.2g}" in exc.value.message
+
+
+def test_search_bounds_end_with_what_was_reached():
+    with pytest.raises(J.SearchBoundError) as exc:
+        J.jam(2, 48, 1e-3, seed=1, max_minimisations=2)
+    e = exc.value
+    assert e.minimisations == 2 and e.steps > 0
+    assert e.pressure > 0 and 0.5 < e.packing_fraction < 0.95
+    assert "reached p =" in str(e) and "\n" not in str(e)
+    with pytest.raises(J.SearchBoundError, match="bound of 1e-09 s"):
+        J.jam(2, 48, 1e-3, seed=1, max_seconds=1e-9)
+
+
+def test_memory_estimate_refuses_a_billion_grains():
+    with pytest.raises(InputError) as exc:
+        J.jam(2, 10**9, 1e-3)
+    assert exc.value.field == "grains" and "memory" in exc.value.message

@@ -46,7 +46,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from granstress.core.errors import InputError
-from granstress.model.packings.jamresult import JamResult, _result
+from granstress.core.estimates import Estimate, check_fits
+from granstress.model.packings.jamresult import JamResult, numpy_result
 from granstress.model.packings.minimisers import (
     DT_FACTOR,
     FIRE_FTOL,
@@ -67,6 +68,8 @@ from granstress.model.packings.pressuresearch import (
     PRESSURE_RTOL,
     PressureEngine,
     ProgressFn,
+    SearchBoundError,
+    SearchBounds,
     pressure_search,
 )
 from granstress.model.packings.softgrains import (
@@ -77,6 +80,7 @@ from granstress.model.packings.softgrains import (
     PRESSURE_PREFACTOR,
     SKIN,
     SoftDisks,
+    _check_inputs,
     backbone_mask,
     bidisperse_radii,
     box_for_fraction,
@@ -104,7 +108,14 @@ __all__ = [
     "PRESSURE_RTOL",
     "ROUNDOFF_GOAL",
     "SKIN",
+    "ENGINES",
+    "MAX_ROUNDOFF_RESIDUAL",
     "JamResult",
+    "SearchBoundError",
+    "SearchBounds",
+    "check_jam_request",
+    "jam_estimate",
+    "pressure_floor",
     "MinimiseStats",
     "PressureEngine",
     "ProgressFn",
@@ -123,20 +134,107 @@ __all__ = [
     "roundoff_floor",
 ]
 
-def _check_inputs(
-    dimension: int, grains: int, pressure: float, polydispersity: float, pressure_rtol: float
-) -> None:
-    if dimension not in (2, 3):
-        raise InputError("dimension", f"must be 2 or 3, got {dimension}")
-    if not isinstance(grains, int | np.integer) or grains < 2:
-        raise InputError("grains", f"must be an integer >= 2, got {grains}")
-    if not (math.isfinite(pressure) and 0.0 < pressure < 1.0):
-        raise InputError("pressure", f"must be positive and below 1, got {pressure}")
-    if not (math.isfinite(polydispersity) and 1.0 <= polydispersity <= 3.0):
-        raise InputError("polydispersity", f"must be in [1, 3], got {polydispersity}")
-    if not (0.0 < pressure_rtol < 1.0):
-        raise InputError("pressure_rtol", f"must be in (0, 1), got {pressure_rtol}")
+#: Engines of :func:`jam`: the compiled (numba) and pure numpy minimisers of the same
+#: protocol, and LAMMPS (the ``lammps`` extra; the only one with friction).
+ENGINES = ("numba", "numpy", "lammps")
 
+#: The pressure floor: the overlaps at the target pressure must be large enough that
+#: round-off of the positions (machine epsilon times the box side) leaves the force
+#: balance resolved to this fraction of the mean contact force.
+MAX_ROUNDOFF_RESIDUAL = 1e-4
+
+#: Rough peak memory per grain (bytes, d = 2 and 3) of a jam: positions, velocities,
+#: forces, the neighbour list, the contacts and the sparse Hessian of the Newton
+#: polish with its LU factor (the largest part).
+BYTES_PER_GRAIN = {2: 4_000.0, 3: 20_000.0}
+
+#: Rough seconds of a jam on one core: this times N**1.5 (the FIRE steps to jam grow
+#: about as sqrt(N), their cost as N).
+SECONDS_PER_GRAIN_POWER = 2e-5
+
+#: Default bounds of the search: minimisations, minimiser steps in all, and seconds.
+MAX_MINIMISATIONS = 80
+MAX_STEPS = 20_000_000
+MAX_SECONDS = 24 * 3600.0
+
+
+def jam_estimate(dimension: int, grains: int) -> Estimate:
+    """Memory and time of a jam of ``grains`` grains (a rough guide, before starting)."""
+    n = float(grains)
+    return Estimate(
+        what=f"jamming {grains:,} grains (d = {dimension})",
+        bytes=n * BYTES_PER_GRAIN.get(dimension, BYTES_PER_GRAIN[3]),
+        seconds=SECONDS_PER_GRAIN_POWER * n**1.5,
+    )
+
+
+def pressure_floor(
+    dimension: int,
+    grains: int,
+    law: str = "harmonic",
+    polydispersity: float = DEFAULT_POLYDISPERSITY,
+) -> float:
+    """Lowest target pressure whose force balance round-off can still resolve.
+
+    Near jamming the overlaps are ``delta ~ (phi - phi_J) / (d phi_J)`` with
+    ``p = c (phi - phi_J)**(alpha - 1)``; a position is known to ``eps L`` (machine
+    epsilon times the box side), so the net force on a grain of ``2 d`` contacts is
+    known to about ``2 d eps L / delta`` of the contact force. The floor is the
+    pressure at which that is :data:`MAX_ROUNDOFF_RESIDUAL`.
+
+    Returns
+    -------
+    float
+    """
+    d = dimension
+    alpha = law_exponent(law)
+    radii = bidisperse_radii(2, polydispersity)
+    phi_j = JAMMING_FRACTION[d]
+    vol = float(np.mean(grain_volumes(radii, d))) * grains / phi_j
+    L = vol ** (1.0 / d)
+    eps = float(np.finfo(float).eps)
+    delta = 2 * d * eps * L / MAX_ROUNDOFF_RESIDUAL
+    return float(PRESSURE_PREFACTOR[(law, d)] * (d * phi_j * delta) ** (alpha - 1.0))
+
+
+def check_jam_request(
+    dimension: int,
+    grains: int,
+    pressure: float,
+    *,
+    law: str = "harmonic",
+    polydispersity: float = DEFAULT_POLYDISPERSITY,
+    pressure_rtol: float = PRESSURE_RTOL,
+    engine: str = "numba",
+    friction: float = 0.0,
+) -> None:
+    """Refuse a jam that cannot succeed, before anything is allocated.
+
+    Raises
+    ------
+    InputError
+        Bad parameters; an engine without friction asked for friction; a pressure
+        under :func:`pressure_floor` (the message says why); more grains than fit in
+        memory (with the estimate, :func:`~granstress.core.estimates.check_fits`).
+    """
+    if engine not in ENGINES:
+        raise InputError("engine", f"must be one of {', '.join(ENGINES)}, got {engine!r}")
+    _check_inputs(dimension, grains, pressure, polydispersity, pressure_rtol)
+    law_exponent(law)
+    if not (isinstance(friction, int | float) and math.isfinite(friction) and friction >= 0):
+        raise InputError("friction", f"must be a non-negative number, got {friction!r}")
+    if friction and engine != "lammps":
+        raise InputError("friction", "frictional packings need the lammps engine (--engine lammps)")
+    check_fits(jam_estimate(dimension, int(grains)), "grains", "ask for fewer grains")
+    floor = pressure_floor(dimension, int(grains), law, polydispersity)
+    if pressure < floor:
+        raise InputError(
+            "pressure",
+            f"must be at least {floor:.2g} for {int(grains)} grains ({law} law, d = "
+            f"{dimension}), got {pressure:g}: below it the overlaps approach the round-off "
+            f"of the positions (machine epsilon times the box side) and force balance "
+            f"cannot be resolved to {MAX_ROUNDOFF_RESIDUAL:g} of the mean contact force",
+        )
 
 
 def jam(
@@ -147,13 +245,18 @@ def jam(
     law: str = "harmonic",
     polydispersity: float = DEFAULT_POLYDISPERSITY,
     seed: int = 0,
+    engine: str = "numba",
+    friction: float = 0.0,
     pressure_rtol: float = PRESSURE_RTOL,
-    max_minimisations: int = 80,
+    max_minimisations: int = MAX_MINIMISATIONS,
+    max_steps: int = MAX_STEPS,
+    max_seconds: float = MAX_SECONDS,
     progress: ProgressFn | None = None,
     start: tuple[np.ndarray, float] | None = None,
     coarse_ftol: float = COARSE_FTOL,
+    ranks: int = 1,
 ) -> JamResult:
-    """A jammed packing of soft frictionless grains at the pressure ``pressure``.
+    """A jammed packing of soft grains at the pressure ``pressure``.
 
     Parameters
     ----------
@@ -162,23 +265,35 @@ def jam(
     grains : int
         Number of grains N, rattlers included.
     pressure : float
-        Target pressure, ``0 < p < 1`` (units eps / d_small**d).
+        Target pressure, ``0 < p < 1`` (units eps / d_small**d), at least
+        :func:`pressure_floor`.
     law : {"harmonic", "hertz"}
     polydispersity : float
         Large over small diameter of the 50:50 mixture (1: monodisperse).
     seed : int
         Seed of the random initial positions (the result is a function of it).
+    engine : {"numba", "numpy", "lammps"}
+        The minimiser: compiled FIRE (default), the same in pure numpy, or LAMMPS
+        (:func:`~granstress.model.packings.lammps_engine.jam_lammps`).
+    friction : float
+        Coulomb coefficient of frictional grains (``engine="lammps"`` only).
     pressure_rtol : float
         Stop when ``|p / pressure - 1| <= pressure_rtol``.
-    max_minimisations : int
-        Give up after this many minimisations.
+    max_minimisations, max_steps, max_seconds : int, int, float
+        Bounds of the search: minimisations, minimiser steps in all, wall-clock
+        seconds; reaching one raises
+        :class:`~granstress.model.packings.pressuresearch.SearchBoundError` with the
+        pressure and residual reached.
     progress : callable, optional
-        ``progress(stage, fraction)`` after each minimisation.
+        ``progress(stage, fraction)`` after each minimisation; the stage text ends
+        with an estimate of the time left.
     start : (positions, box), optional
         Start from this state instead of random positions (e.g. a packing at another
         pressure, for a sequence of decompressions).
     coarse_ftol : float
         FIRE tolerance of the minimisations before the pressure is first reached.
+    ranks : int
+        MPI ranks of the LAMMPS engine (``engine="lammps"`` only).
 
     Returns
     -------
@@ -187,12 +302,43 @@ def jam(
     Raises
     ------
     InputError
-        For bad parameters.
+        For bad parameters (:func:`check_jam_request`).
+    SearchBoundError
+        When a bound of the search is reached first.
     SingularSystemError
         When the protocol does not reach the pressure.
     """
+    check_jam_request(
+        dimension,
+        grains,
+        pressure,
+        law=law,
+        polydispersity=polydispersity,
+        pressure_rtol=pressure_rtol,
+        engine=engine,
+        friction=friction,
+    )
+    bounds = SearchBounds(int(max_minimisations), int(max_steps), float(max_seconds))
+    if engine == "lammps":
+        from granstress.model.packings.lammps_engine import jam_lammps
+
+        return jam_lammps(
+            dimension,
+            grains,
+            pressure,
+            law=law,
+            polydispersity=polydispersity,
+            seed=seed,
+            friction=friction,
+            pressure_rtol=pressure_rtol,
+            bounds=bounds,
+            progress=progress,
+            start=start,
+            ranks=ranks,
+        )
+    if ranks != 1:
+        raise InputError("ranks", "several MPI ranks need the lammps engine")
     t0 = time.perf_counter()
-    _check_inputs(dimension, grains, pressure, polydispersity, pressure_rtol)
     alpha = law_exponent(law)
     d = dimension
     if start is None:
@@ -200,35 +346,39 @@ def jam(
     else:
         radii = bidisperse_radii(int(grains), polydispersity)
         x, L = np.array(start[0], dtype=float), float(start[1])
-    system = SoftDisks(radii, L, alpha, d)
-    engine = _NumpyEngine(system, x, coarse_ftol)
+    system = SoftDisks(radii, L, alpha, d, compiled=engine == "numba")
+    runner = _NumpyEngine(system, x, coarse_ftol)
     k, iterations, residual = pressure_search(
-        engine, pressure, alpha, pressure_rtol, max_minimisations, progress, d
+        runner, pressure, alpha, pressure_rtol, progress=progress, dimension=d, bounds=bounds
     )
-    return _result(
+    return numpy_result(
         system,
-        engine.x,
-        residual,
-        pressure,
-        iterations,
-        k,
-        law,
-        seed,
-        polydispersity,
-        time.perf_counter() - t0,
+        runner.x,
+        target=pressure,
+        iterations=iterations,
+        minimisations=k,
+        law=law,
+        seed=seed,
+        polydispersity=polydispersity,
+        seconds=time.perf_counter() - t0,
+        engine=engine,
     )
 
 
 @dataclass
 class _NumpyEngine:
-    """The numpy minimisers behind :class:`PressureEngine`."""
+    """The built-in minimisers (compiled or numpy) behind :class:`PressureEngine`."""
 
     system: SoftDisks
     x: np.ndarray
     coarse_ftol: float = COARSE_FTOL
+    dt_factor: float = DT_FACTOR
+    capped: bool = False
 
     def minimise(self, polish: bool) -> tuple[int, float]:
-        self.x, st = minimise(self.system, self.x, goal=0.0 if polish else self.coarse_ftol)
+        goal = 0.0 if polish else self.coarse_ftol
+        self.x, st = minimise(self.system, self.x, goal=goal, dt_factor=self.dt_factor)
+        self.capped = st.capped
         return st.fire_steps + st.newton_steps, st.residual
 
     def measure(self) -> tuple[float, float, float]:
@@ -242,4 +392,3 @@ class _NumpyEngine:
         self.x = self.x * factor
         self.system.box *= factor
         self.system.invalidate()
-

@@ -7,14 +7,20 @@ from typing import Any
 
 import numpy as np
 
-from granstress.model.packings.softgrains import (
-    SoftDisks,
-    _max_stiffness,
-    _scale,
-    backbone_mask,
-    grain_volumes,
+from granstress.model.packings.softgrains import LAWS, SoftDisks, grain_volumes
+from granstress.model.packings.spheres import (
+    find_contacts,
+    isostatic_contacts,
+    rattler_threshold,
+    remove_rattlers,
 )
-from granstress.model.packings.spheres import isostatic_contacts
+
+#: Energy scale eps of the pair energy (energies are in units of it).
+ENERGY_SCALE = 1.0
+
+#: Tangential over normal stiffness of frictional contacts (the LAMMPS engine's
+#: ``k_t = 2/7 k_n``).
+TANGENTIAL_RATIO = 2.0 / 7.0
 
 
 @dataclass(frozen=True)
@@ -36,8 +42,9 @@ class JamResult:
     contacts : int
         Contacts of the backbone.
     excess_contacts : int
-        ``contacts - (d (grains - 1) + 1)``: contacts above the isostatic count of
-        frictionless spheres in a fixed periodic box.
+        ``contacts - isostatic_contacts``: contacts above the isostatic count in a
+        fixed periodic box (``d (grains - 1) + 1`` frictionless; the rough-grain count
+        of :func:`~granstress.model.packings.spheres.isostatic_contacts` with friction).
     energy : float
         Total pair energy (in units of eps).
     residual : float
@@ -99,6 +106,21 @@ class JamResult:
     forces: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
 
     @property
+    def exponent(self) -> float:
+        """Exponent a of the pair energy ``U = (eps / a) (1 - r/s)**a`` (2 harmonic, 5/2 Hertz)."""
+        return LAWS[self.law]
+
+    @property
+    def energy_scale(self) -> float:
+        """Energy scale eps of the pair energy (the unit of energies: 1)."""
+        return ENERGY_SCALE
+
+    @property
+    def interaction(self) -> dict[str, Any]:
+        """The interaction of the grains: law name, exponent and energy scale."""
+        return {"law": self.law, "exponent": self.exponent, "energy_scale": self.energy_scale}
+
+    @property
     def isostatic_contacts(self) -> int:
         """Fewest contacts of a jammed backbone in a fixed box: d (grains - 1) + 1
         frictionless (the rough-grain count of
@@ -140,10 +162,13 @@ class JamResult:
             "box": self.box,
             "engine": self.engine,
             "seconds": self.seconds,
+            "interaction": self.interaction,
         }
 
     def to_array(self, description: str | None = None):
-        """The backbone as a :class:`~granstress.model.array.PeriodicArray`.
+        """The backbone as a :class:`~granstress.model.array.PeriodicArray`, with its
+        interaction record and the law's contact stiffnesses
+        (:func:`~granstress.model.compliance.with_interaction`).
 
         Parameters
         ----------
@@ -154,6 +179,7 @@ class JamResult:
         -------
         PeriodicArray
         """
+        from granstress.model.compliance import with_interaction
         from granstress.model.packings.spheres import sphere_packing
 
         d = self.dimension
@@ -179,53 +205,97 @@ class JamResult:
             forces=self.forces,
             description=description,
         )
-        return array
+        return with_interaction(array, self.interaction_record())
+
+    def interaction_record(self):
+        """The :class:`~granstress.model.interaction.Interaction` of the grains (the
+        tangential ratio of frictional grains is the LAMMPS engine's ``k_t / k_n``)."""
+        from granstress.model.interaction import Interaction
+
+        ratio = TANGENTIAL_RATIO if self.friction else 1.0
+        return Interaction(self.law, energy_scale=self.energy_scale, tangential_ratio=ratio)
 
 
-def _result(
-    system: SoftDisks,
-    x: np.ndarray,
-    residual: float,
+def build_jam_result(
+    *,
+    positions: np.ndarray,
+    radii: np.ndarray,
+    box: float,
+    i: np.ndarray,
+    j: np.ndarray,
+    branch: np.ndarray,
+    force_vectors: np.ndarray,
+    law: str,
+    friction: float,
     target: float,
     iterations: int,
     minimisations: int,
-    law: str,
     seed: int,
     polydispersity: float,
     seconds: float,
+    engine: str,
 ) -> JamResult:
-    """Backbone, contacts and measurements of the final state."""
-    d = system.dimension
-    n = len(system.radii)
-    L = system.box
-    c = system.contacts(x)
-    keep = backbone_mask(n, c["i"], c["j"], d)
-    live = keep[c["i"]] & keep[c["j"]]
-    cb = {k: v[live] for k, v in c.items()}
-    xw = np.mod(x, L)
+    """The one builder of a :class:`JamResult` from a final state, for every engine.
+
+    Parameters
+    ----------
+    positions : ndarray, shape (N, d)
+        Centres (wrapped into ``[0, L)`` here).
+    radii : ndarray, shape (N,)
+    box : float
+    i, j : ndarray of int, shape (C,)
+        Every touching pair (rattlers included).
+    branch : ndarray, shape (C, d)
+        From ``i`` to the image of ``j`` it touches.
+    force_vectors : ndarray, shape (C, d)
+        Force that ``i`` exerts on ``j`` (compressive: along ``branch``).
+    law, friction, target, iterations, minimisations, seed, polydispersity, seconds, engine
+        Recorded as given.
+
+    Returns
+    -------
+    JamResult
+        The backbone by the rattler rule of
+        :func:`~granstress.model.packings.spheres.remove_rattlers` (d + 1 contacts
+        frictionless, 2 rough), its contacts, the excess over
+        :func:`~granstress.model.packings.spheres.isostatic_contacts`, the Love-Weber
+        pressure, the residual and its round-off floor.
+    """
+    d = positions.shape[1]
+    n = len(radii)
+    L = float(box)
+    rough = bool(friction)
+    alpha = LAWS[law]
+    xw = np.mod(positions, L)
     xw[xw >= L] = 0.0
-    i, j = cb["i"], cb["j"]
-    images = np.rint((xw[i] + cb["dx"] - xw[j]) / L).astype(np.int64)
-    F = system.net_forces(x, cb)
-    F[~keep] = 0.0
-    unit = _scale(cb)
-    res = float(np.max(np.abs(F)) / unit) if unit > 0 else 0.0
-    nb = int(keep.sum())
+    keep, live = remove_rattlers(n, i, j, rattler_threshold(d, rough))
+    i, j, dx, fv = i[live], j[live], branch[live], force_vectors[live]
+    images = np.rint((xw[i] + dx - xw[j]) / L).astype(np.int64)
+    F = np.zeros((n, d))
+    for a in range(d):
+        F[:, a] = np.bincount(j, fv[:, a], minlength=n) - np.bincount(i, fv[:, a], minlength=n)
     nc = len(i)
+    fmean = float(np.mean(np.linalg.norm(fv, axis=1))) if nc else 0.0
+    res = float(np.max(np.abs(F)) / fmean) if fmean > 0 else 0.0
+    r = np.linalg.norm(dx, axis=1)
+    s = radii[i] + radii[j]
+    ov = np.clip(1.0 - r / s, 0.0, None)
+    nb = int(keep.sum())
     eps = np.finfo(float).eps
-    k_max = _max_stiffness(system, cb)
+    k_max = float(np.max((alpha - 1.0) * ov ** (alpha - 2.0) / s**2)) if nc else 1.0
     z_max = int(np.max(np.bincount(np.concatenate([i, j]), minlength=n))) if nc else 0
-    floor = eps * L * k_max * max(z_max, 1) / unit if unit > 0 else 0.0
-    phi = float(np.sum(grain_volumes(system.radii, d)) / L**d)
+    floor = eps * L * k_max * max(z_max, 1) / fmean if fmean > 0 else 0.0
+    unit = dx / np.where(r > 0, r, 1.0)[:, None]
+    normal = np.einsum("ij,ij->i", fv, unit)
     return JamResult(
-        pressure=system.pressure(cb),
+        pressure=float(np.sum(np.einsum("ij,ij->i", dx, fv)) / (d * L**d)),
         target_pressure=float(target),
-        packing_fraction=phi,
+        packing_fraction=float(np.sum(grain_volumes(radii, d)) / L**d),
         grains=nb,
         rattlers=n - nb,
         contacts=nc,
-        excess_contacts=nc - (d * (nb - 1) + 1) if nb else 0,
-        energy=system.energy(cb),
+        excess_contacts=nc - isostatic_contacts(nb, d, rough) if nb else 0,
+        energy=float(np.sum(ov**alpha) / alpha),
         residual=res,
         roundoff_residual=float(floor),
         iterations=int(iterations),
@@ -234,12 +304,60 @@ def _result(
         law=law,
         seed=int(seed),
         polydispersity=float(polydispersity),
-        box=float(L),
+        box=L,
+        engine=engine,
+        friction=float(friction),
         seconds=float(seconds),
         positions=xw,
-        radii=system.radii.copy(),
+        radii=np.array(radii, dtype=float),
         backbone=keep,
         pairs=np.stack([i, j], axis=1),
         images=images,
-        forces=cb["f"].copy(),
+        forces=fv.copy() if rough else normal,
+    )
+
+
+def numpy_result(
+    system: SoftDisks,
+    x: np.ndarray,
+    *,
+    target: float,
+    iterations: int,
+    minimisations: int,
+    law: str,
+    seed: int,
+    polydispersity: float,
+    seconds: float,
+    engine: str = "numba",
+) -> JamResult:
+    """The result of the built-in engines: the contacts by the search of imported
+    packings (:func:`~granstress.model.packings.spheres.find_contacts`), the forces
+    by the force law."""
+    d = system.dimension
+    L = system.box
+    radii = system.radii
+    xw = np.mod(x, L)
+    xw[xw >= L] = 0.0
+    i, j, off, dist = find_contacts(np.eye(d) * L, xw, radii, 0.0)
+    branch = xw[j] + off * L - xw[i]
+    s = radii[i] + radii[j]
+    f = (1.0 - dist / s) ** (system.alpha - 1.0) / s
+    fv = (f / dist)[:, None] * branch
+    return build_jam_result(
+        positions=xw,
+        radii=radii,
+        box=L,
+        i=i,
+        j=j,
+        branch=branch,
+        force_vectors=fv,
+        law=law,
+        friction=0.0,
+        target=target,
+        iterations=iterations,
+        minimisations=minimisations,
+        seed=seed,
+        polydispersity=polydispersity,
+        seconds=seconds,
+        engine=engine,
     )

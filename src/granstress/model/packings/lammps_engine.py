@@ -37,7 +37,10 @@ from typing import Any
 import numpy as np
 
 from granstress.core.errors import GranstressError, InputError
-from granstress.model.packings import jamming as J
+from granstress.model.packings import pressuresearch as PS
+from granstress.model.packings import softgrains as J
+from granstress.model.packings.jamresult import JamResult, build_jam_result
+from granstress.model.packings.pressuresearch import SearchBounds
 
 #: Message of the error raised when the lammps extra is not installed.
 MISSING = "the LAMMPS engine needs the lammps package: install granstress[lammps]"
@@ -316,7 +319,7 @@ class LammpsSystem:
         # (tighter than the numpy engine's largest-force rule: looser, the pressure of
         # a packing still relaxing towards unjamming misleads the search), the polish
         # at the round-off floor
-        ftol = floor if polish else J.COARSE_FTOL * fmean
+        ftol = floor if polish else PS.COARSE_FTOL * fmean
         before = int(self.lmp.get_thermo("step"))
         steps = MAX_FIRE_STEPS + MAX_FIRE_STEPS_PER_GRAIN * self.n
         self.lmp.command(f"minimize 0.0 {_f(ftol)} {steps} {2 * steps}")
@@ -365,11 +368,13 @@ def jam_lammps(
     polydispersity: float = J.DEFAULT_POLYDISPERSITY,
     seed: int = 0,
     friction: float = 0.0,
-    pressure_rtol: float = J.PRESSURE_RTOL,
-    max_minimisations: int = 80,
-    progress: J.ProgressFn | None = None,
+    pressure_rtol: float = PS.PRESSURE_RTOL,
+    max_minimisations: int | None = None,
+    bounds: SearchBounds | None = None,
+    progress: PS.ProgressFn | None = None,
     start: tuple[np.ndarray, float] | None = None,
-) -> J.JamResult:
+    ranks: int = 1,
+) -> JamResult:
     """A jammed packing made by LAMMPS: same arguments as :func:`jamming.jam`.
 
     Parameters
@@ -378,9 +383,13 @@ def jam_lammps(
         Coulomb friction coefficient ``mu >= 0``; ``mu > 0`` makes a frictional
         DEM packing (damped dynamics with tangential history), whose backbone uses
         the rattler rule of rough grains and whose contacts carry full force vectors.
+    bounds : SearchBounds, optional
+        Bounds of the pressure search (``max_minimisations`` overrides its first).
     start : (positions, box), optional
         Initial state (by default :func:`jamming.initial_state` of ``seed``, the
         numpy engine's).
+    ranks : int
+        MPI ranks (1: LAMMPS in this process).
 
     Returns
     -------
@@ -399,6 +408,8 @@ def jam_lammps(
     alpha = J.law_exponent(law)
     if not (math.isfinite(friction) and friction >= 0):
         raise InputError("friction", f"must be a non-negative number, got {friction}")
+    if ranks != 1:
+        raise InputError("ranks", "several MPI ranks run through mpiexec (docs/jamming.md)")
     if start is None:
         radii, x, L = J.initial_state(dimension, int(grains), pressure, law, polydispersity, seed)
     else:
@@ -411,8 +422,15 @@ def jam_lammps(
     system = LammpsSystem(radii, x, L, law, dimension, friction)
     try:
         rtol = pressure_rtol if not friction else max(pressure_rtol, 1e-2)
-        k, iterations, residual = J.pressure_search(
-            system, pressure, alpha, rtol, max_minimisations, progress, dimension
+        k, iterations, _ = PS.pressure_search(
+            system,
+            pressure,
+            alpha,
+            rtol,
+            max_minimisations,
+            progress,
+            dimension,
+            bounds=bounds,
         )
         return _result(system, pressure, k, iterations, law, seed, polydispersity, t0)
     finally:
@@ -428,62 +446,24 @@ def _result(
     seed: int,
     polydispersity: float,
     t0: float,
-) -> J.JamResult:
-    d, n, L = system.d, system.n, system.box
+) -> JamResult:
+    """The final state through the one result builder."""
     c = system.contacts()
-    keep = system._backbone(c)
-    live = keep[c["i"]] & keep[c["j"]]
-    i, j = c["i"][live], c["j"][live]
-    dx, fi = c["dx"][live], c["force"][live]
-    x = system.positions()
-    images = np.rint((x[i] + dx - x[j]) / L).astype(np.int64)
-    fij = -fi  # the force that i exerts on j
-    normal = np.einsum("ij,ij->i", fij, dx) / np.linalg.norm(dx, axis=1)
-    forces = fij if system.friction else normal
-    F = np.zeros((n, d))
-    np.add.at(F, j, fij)
-    np.add.at(F, i, -fij)
-    fmean = float(np.mean(np.linalg.norm(fij, axis=1))) if len(i) else 0.0
-    res = float(np.max(np.abs(F)) / fmean) if fmean > 0 else 0.0
-    nb = int(keep.sum())
-    nc = len(i)
-    from granstress.model.packings.spheres import isostatic_contacts
-
-    iso = isostatic_contacts(nb, d, bool(system.friction))
-    phi, p, _ = system.measure()
-    p = float(np.sum(np.einsum("ij,ij->i", dx, fij))) / (d * L**d)
-    s = system.radii[i] + system.radii[j]
-    ov = np.clip(1.0 - np.linalg.norm(dx, axis=1) / s, 0.0, None)
-    energy = float(np.sum(ov**system.alpha) / system.alpha)
-    eps = np.finfo(float).eps
-    k_max = 1.0 / (2.0 * float(system.radii.min())) ** 2
-    z_max = int(np.max(np.bincount(np.concatenate([i, j]), minlength=n))) if nc else 0
-    floor = eps * L * k_max * max(z_max, 1) / fmean if fmean > 0 else 0.0
-    return J.JamResult(
-        pressure=p,
-        target_pressure=float(target),
-        packing_fraction=phi,
-        grains=nb,
-        rattlers=n - nb,
-        contacts=nc,
-        excess_contacts=nc - iso,
-        energy=energy,
-        residual=res,
-        roundoff_residual=float(floor),
-        iterations=int(iterations),
-        minimisations=int(minimisations),
-        dimension=d,
+    return build_jam_result(
+        positions=system.positions(),
+        radii=system.radii,
+        box=system.box,
+        i=c["i"],
+        j=c["j"],
+        branch=c["dx"],
+        force_vectors=-c["force"],  # the force that i exerts on j
         law=law,
-        seed=int(seed),
-        polydispersity=float(polydispersity),
-        box=float(L),
-        engine="lammps",
-        friction=float(system.friction),
+        friction=system.friction,
+        target=target,
+        iterations=iterations,
+        minimisations=minimisations,
+        seed=seed,
+        polydispersity=polydispersity,
         seconds=time.perf_counter() - t0,
-        positions=x,
-        radii=system.radii.copy(),
-        backbone=keep,
-        pairs=np.stack([i, j], axis=1),
-        images=images,
-        forces=forces,
+        engine="lammps",
     )

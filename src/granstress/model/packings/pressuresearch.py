@@ -13,7 +13,9 @@ fractions known to be below and above the target, until ``p`` is within
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Protocol
 
 from granstress.core.errors import SingularSystemError
@@ -38,6 +40,74 @@ BRACKET_AGE = 6
 ProgressFn = Callable[[str, float], None]
 
 
+@dataclass(frozen=True)
+class SearchBounds:
+    """Bounds of the pressure search.
+
+    Attributes
+    ----------
+    minimisations : int
+        Most minimisations (pressure measurements).
+    steps : int
+        Most minimiser steps, over every minimisation (checked after each one).
+    seconds : float
+        Most wall-clock seconds (checked after each minimisation).
+    """
+
+    minimisations: int = 80
+    steps: int = 20_000_000
+    seconds: float = 24 * 3600.0
+
+
+class SearchBoundError(SingularSystemError):
+    """The pressure search reached one of its bounds before the target pressure.
+
+    Attributes
+    ----------
+    pressure, packing_fraction, residual : float
+        What the last minimisation reached.
+    minimisations, steps : int
+    seconds : float
+    """
+
+    def __init__(
+        self,
+        bound: str,
+        target: float,
+        pressure: float,
+        packing_fraction: float,
+        residual: float,
+        minimisations: int,
+        steps: int,
+        seconds: float,
+    ) -> None:
+        self.pressure = pressure
+        self.packing_fraction = packing_fraction
+        self.residual = residual
+        self.minimisations = minimisations
+        self.steps = steps
+        self.seconds = seconds
+        super().__init__(
+            f"the pressure search stopped at its bound of {bound} before reaching "
+            f"p = {target:g}: reached p = {pressure:.4g} at phi = {packing_fraction:.6f} "
+            f"with force residual {residual:.2g}, after {minimisations} minimisations, "
+            f"{steps} steps and {seconds:.1f} s"
+        )
+
+
+def _eta(elapsed: float, k: int, polish: bool, p: float, target: float, rtol: float) -> float:
+    """Seconds left, roughly: the mean time of a minimisation so far times the
+    minimisations the secant still needs (it about doubles the correct digits of
+    ``|p / target - 1|`` each time) plus the polish (counted as three)."""
+    miss = abs(p / target - 1.0) if p > 0 else 1.0
+    if miss <= rtol:
+        more = 0
+    else:
+        digits = math.log(rtol) / math.log(min(miss, 0.5))
+        more = math.ceil(math.log2(max(digits, 1.0))) + 1
+    return elapsed / max(k, 1) * (more + (0 if polish else 3))
+
+
 class PressureEngine(Protocol):
     """What :func:`pressure_search` needs from a minimiser (numpy or LAMMPS)."""
 
@@ -54,15 +124,15 @@ class PressureEngine(Protocol):
         ...
 
 
-
 def pressure_search(
     engine: PressureEngine,
     pressure: float,
     alpha: float,
     pressure_rtol: float = PRESSURE_RTOL,
-    max_minimisations: int = 80,
+    max_minimisations: int | None = None,
     progress: ProgressFn | None = None,
     dimension: int = 2,
+    bounds: SearchBounds | None = None,
 ) -> tuple[int, int, float]:
     """Compress or decompress until the minimised state has the target pressure.
 
@@ -77,9 +147,13 @@ def pressure_search(
     alpha : float
         Force-law exponent (the secant works on ``p**(1/(alpha-1))``).
     pressure_rtol : float
-    max_minimisations : int
+    max_minimisations : int, optional
+        Overrides ``bounds.minimisations``.
     progress : callable, optional
+        ``progress(stage, fraction)`` after each minimisation; the stage text ends
+        with an estimate of the time left.
     dimension : int
+    bounds : SearchBounds, optional
 
     Returns
     -------
@@ -91,9 +165,13 @@ def pressure_search(
 
     Raises
     ------
-    SingularSystemError
-        When the pressure is not reached.
+    SearchBoundError
+        When a bound is reached first (with what was reached).
     """
+    b = bounds if bounds is not None else SearchBounds()
+    if max_minimisations is not None:
+        b = SearchBounds(int(max_minimisations), b.steps, b.seconds)
+    t0 = time.perf_counter()
     d = dimension
     expo = 1.0 / (alpha - 1.0)
     target_x = pressure**expo  # p**(1/(alpha-1)), about linear in phi near jamming
@@ -103,16 +181,31 @@ def pressure_search(
     history: list[tuple[float, float]] = []
     polish = False  # coarse minimisations until the pressure is first within tolerance
     k = 0
-    while k < max_minimisations:
+    phi = p = residual = float("nan")
+    while True:
+        elapsed = time.perf_counter() - t0
+        bound = None
+        if k >= b.minimisations:
+            bound = f"{b.minimisations} minimisations"
+        elif k and iterations >= b.steps:
+            bound = f"{b.steps} steps"
+        elif k and elapsed >= b.seconds:
+            bound = f"{b.seconds:g} s"
+        if bound is not None:
+            raise SearchBoundError(bound, pressure, p, phi, residual, k, iterations, elapsed)
         k += 1
         steps, residual = engine.minimise(polish)
         iterations += steps
         phi, p, m = engine.measure()
         history.append((phi, p))
         if progress is not None:
+            elapsed = time.perf_counter() - t0
+            left = _eta(elapsed, k, polish, p, pressure, pressure_rtol)
             progress(
-                f"minimisation {k}: phi = {phi:.5f}, p = {p:.3e} (target {pressure:.3e})",
-                min(1.0, 1.0 / (1.0 + abs(math.log(max(p, 1e-300) / pressure)))),
+                f"minimisation {k}{' (polish)' if polish else ''}: phi = {phi:.5f}, "
+                f"p = {p:.3e} (target {pressure:.3e}), residual {residual:.1e}, "
+                f"{steps} steps; about {left:.0f} s left",
+                min(1.0, elapsed / max(elapsed + left, 1e-9)),
             )
         if abs(p / pressure - 1.0) <= pressure_rtol:
             if polish:
@@ -146,10 +239,6 @@ def pressure_search(
             [(h[0], h[1] ** expo) for h in history], target_x, below, above, m, d
         )
         engine.rescale((phi / phi_new) ** (1.0 / d))
-    raise SingularSystemError(
-        f"the pressure did not reach {pressure:g} within {max_minimisations} minimisations "
-        f"(last p = {history[-1][1]:.3g} at phi = {history[-1][0]:.5f})"
-    )
 
 
 def _next_fraction(

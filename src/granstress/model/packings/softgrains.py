@@ -19,6 +19,7 @@ vectorised over contacts.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,6 +112,7 @@ class SoftDisks:
     alpha: float
     dimension: int
     skin: float = SKIN
+    compiled: bool = True
     _pairs: np.ndarray | None = None
     _ref: np.ndarray | None = None
     rebuilds: int = 0
@@ -132,13 +134,9 @@ class SoftDisks:
         tree = cKDTree(xw, boxsize=L)
         P = tree.query_pairs(cut, output_type="ndarray").astype(np.int64).reshape(-1, 2)
         self._pairs = P
-        n, m = len(self.radii), len(P)
-        # incidence matrix: (B.T @ x)[c] = x[j] - x[i]; B @ f adds +f to j and -f to i
-        rows = np.concatenate([P[:, 1], P[:, 0]])
-        cols = np.concatenate([np.arange(m), np.arange(m)])
-        vals = np.concatenate([np.ones(m), -np.ones(m)])
-        self._B = sp.csr_matrix((vals, (rows, cols)), shape=(n, m))
-        self._Bt = self._B.T.tocsr()
+        self._pi = np.ascontiguousarray(P[:, 0])
+        self._pj = np.ascontiguousarray(P[:, 1])
+        self._B = None  # the incidence matrix of the numpy path, built when asked for
         self._inv_s = 1.0 / (self.radii[P[:, 0]] + self.radii[P[:, 1]])
         self._ref = x.copy()
         self.rebuilds += 1
@@ -154,6 +152,29 @@ class SoftDisks:
         assert self._pairs is not None
         return self._pairs
 
+    def neighbours(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The neighbour list for the compiled loops: ``(i, j, 1 / s, reference positions)``.
+
+        Rebuilt when needed (as :meth:`pairs`); the reference positions are those of
+        the last rebuild (a grain farther than half the skin from its reference
+        position makes the list stale).
+        """
+        self.pairs(x)
+        assert self._ref is not None
+        return self._pi, self._pj, self._inv_s, self._ref
+
+    def _incidence(self) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        if self._B is None:
+            P = self._pairs
+            n, m = len(self.radii), len(P)
+            # incidence matrix: (B.T @ x)[c] = x[j] - x[i]; B @ f adds +f to j and -f to i
+            rows = np.concatenate([P[:, 1], P[:, 0]])
+            cols = np.concatenate([np.arange(m), np.arange(m)])
+            vals = np.concatenate([np.ones(m), -np.ones(m)])
+            self._B = sp.csr_matrix((vals, (rows, cols)), shape=(n, m))
+            self._Bt = self._B.T.tocsr()
+        return self._B, self._Bt
+
     def fast_forces(self, x: np.ndarray) -> tuple[np.ndarray, float]:
         """Net forces (N, d) and the mean contact force, without building the contacts.
 
@@ -161,7 +182,8 @@ class SoftDisks:
         incidence matrix of the neighbour list (the inner loop of FIRE).
         """
         self.pairs(x)
-        dx = self._Bt @ x
+        B, Bt = self._incidence()
+        dx = Bt @ x
         dx -= self.box * np.rint(dx / self.box)
         r = np.sqrt(np.einsum("ij,ij->i", dx, dx))
         ov = 1.0 - r * self._inv_s
@@ -174,7 +196,7 @@ class SoftDisks:
         fmean = float(f.sum()) / nc if nc else 0.0
         with np.errstate(invalid="ignore", divide="ignore"):
             w = np.where(ov > 0.0, f / r, 0.0)
-        F = self._B @ (w[:, None] * dx)
+        F = B @ (w[:, None] * dx)
         return F, fmean
 
     def invalidate(self) -> None:
@@ -337,3 +359,17 @@ def initial_state(
     x = np.random.default_rng(seed).uniform(0.0, L, size=(int(grains), d))
     return radii, x, L
 
+
+def _check_inputs(
+    dimension: int, grains: int, pressure: float, polydispersity: float, pressure_rtol: float
+) -> None:
+    if dimension not in (2, 3):
+        raise InputError("dimension", f"must be 2 or 3, got {dimension}")
+    if isinstance(grains, bool) or not isinstance(grains, int | np.integer) or grains < 2:
+        raise InputError("grains", f"must be an integer >= 2, got {grains}")
+    if not (math.isfinite(pressure) and 0.0 < pressure < 1.0):
+        raise InputError("pressure", f"must be positive and below 1, got {pressure}")
+    if not (math.isfinite(polydispersity) and 1.0 <= polydispersity <= 3.0):
+        raise InputError("polydispersity", f"must be in [1, 3], got {polydispersity}")
+    if not (0.0 < pressure_rtol < 1.0):
+        raise InputError("pressure_rtol", f"must be in (0, 1), got {pressure_rtol}")
