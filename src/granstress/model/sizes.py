@@ -20,14 +20,11 @@ a busy machine (load average 17 on 2 cores).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from granstress.core.estimates import Estimate, check_fits
-
-if TYPE_CHECKING:
-    from granstress.model.array import PeriodicArray
 
 __all__ = [
     "CONTACT_BYTES",
@@ -37,6 +34,17 @@ __all__ = [
     "supercell_estimate",
     "translation_grid_points",
 ]
+
+class _Cell(Protocol):
+    """What the estimate reads of a :class:`~granstress.model.array.PeriodicArray`
+    (this module is imported by it, so it does not import it back)."""
+
+    @property
+    def n_grains(self) -> int: ...
+
+    @property
+    def n_contacts(self) -> int: ...
+
 
 #: Peak bytes per point of the grid of candidate translations.
 GRID_BYTES = 70.0
@@ -79,7 +87,7 @@ def translation_grid_points(S: np.ndarray) -> float:
     return total
 
 
-def supercell_estimate(array: PeriodicArray, S: np.ndarray) -> Estimate:
+def supercell_estimate(array: _Cell, S: np.ndarray) -> Estimate:
     """Memory and time of ``array.supercell(S)``.
 
     Parameters
@@ -105,7 +113,7 @@ def supercell_estimate(array: PeriodicArray, S: np.ndarray) -> Estimate:
     return Estimate(what, nbytes, seconds)
 
 
-def check_supercell(array: PeriodicArray, S: np.ndarray, field: str = "supercell") -> None:
+def check_supercell(array: _Cell, S: np.ndarray, field: str = "supercell") -> None:
     """Refuse a supercell that cannot be built in the memory available.
 
     Parameters
