@@ -77,3 +77,16 @@ def test_missing_file_and_folder_are_input_errors(tmp_path):
 def test_respond_takes_a_path():
     r = gs.respond(str(EXAMPLE), 8, 8)
     assert r.law.class_ == "GL"
+
+
+def test_the_other_periodic_entry_points_take_the_same_inputs():
+    from granstress.periodic import closed_form_report
+
+    res = gs.import_packing(DATA / "jammed-disks.dump", contacts=DATA / "jammed-disks.contacts")
+    mf = gs.measured_forces(res)
+    assert mf.contacts == res.array.n_contacts and mf.residual < 1e-8
+    assert gs.PeriodicAnalysis(res).compute().self_stresses == 149 - 2 * 63
+    assert closed_form_report(str(EXAMPLE)).kind == "triangular"
+    for call in (gs.measured_forces, gs.PeriodicAnalysis, closed_form_report):
+        with pytest.raises(gs.InputError, match="got int$"):
+            call(3)

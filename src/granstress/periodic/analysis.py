@@ -110,8 +110,8 @@ class PeriodicAnalysis:
 
     Parameters
     ----------
-    array : PeriodicArray
-        The array.
+    array : PeriodicArray, ImportResult, JamResult, str or path-like
+        The array, or what stands for one (:func:`granstress.model.inputs.as_array`).
     rtol : float
         Relative tolerance of every rank decision (default ``RANK_RTOL``).
     solver : {"auto", "dense", "sparse"}
@@ -128,7 +128,7 @@ class PeriodicAnalysis:
 
     def __init__(
         self,
-        array: PeriodicArray,
+        array: ArrayLike,
         rtol: float = RANK_RTOL,
         solver: str = "auto",
         progress: Progress | None = None,
@@ -139,6 +139,7 @@ class PeriodicAnalysis:
         # way, e.g. one written in metres at 1e160) is analysed in units of its own
         # scale, exactly (a power of two), so that no product over- or underflows.
         # ``array`` is then the normalised array and ``length_unit`` its unit.
+        array = as_array(array)
         norm = normalise(array, field="array")
         #: The array as given.
         self.input_array = array

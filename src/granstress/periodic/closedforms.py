@@ -43,6 +43,7 @@ from granstress.core.errors import InputError
 from granstress.core.linalg import RANK_RTOL, from_mandel, orth, to_mandel
 from granstress.model.array import PeriodicArray
 from granstress.model.generators import intracell_displacement
+from granstress.model.inputs import as_array
 from granstress.periodic import analysis as _analysis
 
 __all__ = [
@@ -887,7 +888,7 @@ def compare_closed_form(
     -------
     ClosedFormComparison
     """
-    return ClosedFormComparison._from_dict(_report(array, rtol, analysis))
+    return ClosedFormComparison._from_dict(_report(as_array(array), rtol, analysis))
 
 
 def closed_form_report(

@@ -46,6 +46,7 @@ import numpy as np
 from granstress.core.errors import InputError
 from granstress.core.linalg import RANK_RTOL, to_mandel
 from granstress.model.array import PeriodicArray
+from granstress.model.inputs import as_array
 from granstress.periodic import analysis as _analysis
 from granstress.periodic.analysis import PeriodicAnalysis, analyze
 from granstress.periodic.equilibrium import EquilibriumOperator
@@ -330,8 +331,8 @@ def measured_forces(
 
     Parameters
     ----------
-    array : PeriodicArray
-        The array.
+    array : PeriodicArray, ImportResult, JamResult, str or path-like
+        The array, or what stands for one (:func:`granstress.model.inputs.as_array`).
     forces : array_like or sequence, optional
         Per-contact forces (see :func:`force_vector`); default ``array.forces``.
     rtol : float
@@ -362,6 +363,7 @@ def measured_forces(
         If no forces are given or stored, if they do not fit the contacts, or if
         they are all zero.
     """
+    array = as_array(array)
     if forces is None:
         forces = getattr(array, "forces", None)
         if forces is None:
