@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from slabcases import triangular
 
 from granstress.transmission.slab import build_slab
@@ -27,7 +28,13 @@ def test_stress_windows_and_gaussian_field():
     total_g = field["sigma"].sum(axis=(0, 1)) * V
     assert np.allclose(total_w, total_g, atol=1e-10)
     gs = r.grain_force_sum()
-    assert gs.shape == (16, 24, 1) and np.all(gs >= 0)
+    assert gs.shape == (16, 24, 1)
+    # a uniform load on a laterally periodic slab: every grain of a layer carries the same
+    # force sum, the same in every layer below the top; a top grain lacks the contacts
+    # above it, which carry half of a bulk grain's sum
+    assert np.allclose(gs, gs[:, :1], rtol=1e-10, atol=0.0)
+    assert gs[1, 0, 0] > 0 and np.allclose(gs[1:], gs[1, 0, 0], rtol=1e-10, atol=0.0)
+    assert gs[0, 0, 0] == pytest.approx(0.5 * gs[1, 0, 0], rel=1e-10)
 
 
 def test_cut_profiles_add_up_to_the_load():

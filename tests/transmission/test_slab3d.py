@@ -143,7 +143,9 @@ def test_narrow_slab_and_cone_notes():
     s = build_slab(generate("fcc"), 6, 3)
     rf = solve(s, singular="lstsq")
     assert rf.predicted_rays == [] and "cone" in rf.predicted_rays_note
-    assert isinstance(rf.ray_measurement.rays, list)
+    # three layers: too shallow to measure rays, and the measurement says why
+    assert rf.ray_measurement.rays == [] and rf.ray_measurement.cuts_used < 3
+    assert "widen the slab" in rf.ray_measurement.note
 
 
 # ---------------------------------------------------------------- command line
