@@ -55,6 +55,7 @@ nav:
   - Compliant grains and elasticity: elastic.md
   - Paper vs engine: paper-vs-engine.md
   - Benchmarks: benchmarks.md
+  - Testing: testing.md
   # One page per layer, in import order. Each renders its subpackage with every
   # submodule, so renaming a module inside a layer needs no change here.
   - API reference:
