@@ -11,60 +11,32 @@
   (``id type diameter density x y z``), with the box rotated to LAMMPS's
   convention (a along x, b in the xy plane) and its tilts reduced.
 
-Every writer writes to a temporary file in the target folder and renames it, so
-a failed write leaves nothing behind (:func:`atomic_path`).
+Every writer goes through the one atomic-write helper
+(:func:`granstress.core.atomic.atomic_path`): the target is checked first (not one
+of the ``inputs``, not a folder, a FIFO or a read-only file), the file is written to
+a temporary in the target's folder and moved into place only when it is complete, so
+a failed write leaves nothing behind and the file it would have replaced as it was.
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
-import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from granstress.core.atomic import atomic_path
 from granstress.core.errors import InputError
 from granstress.model.array import PeriodicArray
 
 __all__ = [
-    "atomic_path",
     "lammps_box",
     "packing_vtk",
     "write_lammps_data",
     "write_vtk_network",
 ]
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """A temporary path next to ``path`` (same suffix) renamed onto it on success.
-
-    Parameters
-    ----------
-    path : str or path-like
-        The final file.
-
-    Yields
-    ------
-    pathlib.Path
-        Where to write; removed if the block raises.
-    """
-    final = Path(path)
-    folder = final.parent if str(final.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError("output", f"folder {str(folder)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=final.suffix, dir=folder)
-    os.close(fd)
-    tmp_path = Path(tmp)
-    try:
-        yield tmp_path
-        os.replace(tmp_path, final)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp_path.unlink()
-        raise
 
 
 def _pad3(a: np.ndarray) -> np.ndarray:
@@ -84,6 +56,8 @@ def write_vtk_network(
     value_name: str = "force",
     point_data: Mapping[str, np.ndarray] | None = None,
     segment_data: Mapping[str, np.ndarray] | None = None,
+    inputs: Iterable[Any] = (),
+    field: str = "output",
 ) -> None:
     """Write points and segments (a force network) as a VTK file, atomically.
 
@@ -105,11 +79,18 @@ def write_vtk_network(
         Name of ``values``.
     point_data, segment_data : mapping of str to numpy.ndarray, optional
         Further arrays, shape ``(P, ...)`` and ``(S, ...)``.
+    inputs : iterable of path-like
+        Files the output must not be (the command's inputs).
+    field : str
+        The option named in errors about the output.
 
     Raises
     ------
     InputError
-        On shapes that do not match.
+        On shapes that do not match, non-finite coordinates, or an output the
+        atomic-write helper refuses (an input, a folder, a read-only file).
+    WriteError
+        The file system refused the write (nothing was replaced).
     """
     import meshio
 
@@ -117,6 +98,8 @@ def write_vtk_network(
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise InputError("points", "must be (P, 2) or (P, 3) coordinates")
     P = pts.shape[0]
+    if not np.all(np.isfinite(pts)):
+        raise InputError("points", "every coordinate must be finite")
     seg = np.asarray(segments, dtype=np.int64).reshape(-1, 2)
     if seg.size and (seg.min() < 0 or seg.max() >= P):
         raise InputError("segments", "must index the points")
@@ -150,14 +133,20 @@ def write_vtk_network(
     }
     mesh = meshio.Mesh(pts, cells, point_data=pdata, cell_data=cell_data)
     fmt = "vtk" if Path(path).suffix.lower() == ".vtk" else "vtu"
-    with atomic_path(path) as tmp:
+    with atomic_path(path, inputs=inputs, field=field) as tmp:
         if fmt == "vtk":
             meshio.write(tmp, mesh, file_format="vtk", binary=True)
         else:
             meshio.write(tmp, mesh, file_format="vtu")
 
 
-def packing_vtk(array: PeriodicArray, path: str | os.PathLike[str]) -> dict:
+def packing_vtk(
+    array: PeriodicArray,
+    path: str | os.PathLike[str],
+    *,
+    inputs: Iterable[Any] = (),
+    field: str = "output",
+) -> dict:
     """Write the contact network of an array as VTK (grains, contacts, forces).
 
     Parameters
@@ -166,6 +155,8 @@ def packing_vtk(array: PeriodicArray, path: str | os.PathLike[str]) -> dict:
         The packing; radii and forces are written when it has them.
     path : str or path-like
         Output file (``.vtu`` or ``.vtk``).
+    inputs, field
+        As in :func:`write_vtk_network`.
 
     Returns
     -------
@@ -196,6 +187,8 @@ def packing_vtk(array: PeriodicArray, path: str | os.PathLike[str]) -> dict:
         value_name="force",
         point_data={"image": image, "grain": grain},
         segment_data={"normal": array.normals, "friction": array.friction.astype(np.int64)},
+        inputs=inputs,
+        field=field,
     )
     return {"points": int(points.shape[0]), "grains": M, "segments": int(segments.shape[0])}
 
@@ -244,7 +237,12 @@ def lammps_box(lattice: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def write_lammps_data(
-    array: PeriodicArray, path: str | os.PathLike[str], *, density: float = 1.0
+    array: PeriodicArray,
+    path: str | os.PathLike[str],
+    *,
+    density: float = 1.0,
+    inputs: Iterable[Any] = (),
+    field: str = "output",
 ) -> dict:
     """Write a packing as a LAMMPS data file (``atom_style sphere``), atomically.
 
@@ -255,7 +253,11 @@ def write_lammps_data(
     path : str or path-like
         Output file.
     density : float
-        The density column of every atom.
+        The density column of every atom (positive and finite).
+    inputs : iterable of path-like
+        Files the output must not be (the command's inputs).
+    field : str
+        The option named in errors about the output.
 
     Returns
     -------
@@ -265,10 +267,16 @@ def write_lammps_data(
     Raises
     ------
     InputError
-        When the array has no radii.
+        When the array has no radii (or one that is not positive and finite), a
+        density that is not positive and finite, or an output the atomic-write
+        helper refuses.
+    WriteError
+        The file system refused the write (nothing was replaced).
     """
-    if array.radii is None or np.isnan(array.radii).any():
+    if array.radii is None or not np.all(np.isfinite(array.radii) & (array.radii > 0)):
         raise InputError("radius", "every grain needs a radius to be written as LAMMPS spheres")
+    if not (np.isfinite(density) and density > 0):
+        raise InputError("density", f"must be positive and finite, got {density!r}")
     d = array.dimension
     Q, U, box = lammps_box(array.lattice)
     x = array.centers @ Q.T
@@ -301,7 +309,7 @@ def write_lammps_data(
         f"{i} 1 {_num(2.0 * r)} {_num(density)} {_num(px)} {_num(py)} {_num(pz)}"
         for i, r, px, py, pz in zip(ids, array.radii, x[:, 0], x[:, 1], z, strict=True)
     ]
-    with atomic_path(path) as tmp:
+    with atomic_path(path, inputs=inputs, field=field) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
     return {
         "atoms": array.n_grains,
