@@ -38,7 +38,8 @@ _LAZY = {
     "CLASS_MEANINGS": "granstress.periodic.classes",
     "MeasuredForces": "granstress.periodic.forces",
     "measured_forces": "granstress.periodic.forces",
-    "elastic": "granstress.periodic.elastic",
+    # ``granstress.periodic.elastic`` is the module; its function is ``granstress.elastic``
+    "ElasticResult": "granstress.periodic.elastic",
 }
 _LAZY = {k: v for k, v in _LAZY.items() if _present(v.partition(":")[0])}
 

@@ -25,7 +25,8 @@ def _present(module: str) -> bool:
 
 #: Public names imported on first use: name -> ``"module"`` or ``"module:name"``.
 _LAZY = {
-    "modes": "granstress.transmission.modes",
+    # ``granstress.transmission.modes`` is the module; its function is ``granstress.modes``
+    "ModesResult": "granstress.transmission.modes",
 }
 _LAZY = {k: v for k, v in _LAZY.items() if _present(v.partition(":")[0])}
 
