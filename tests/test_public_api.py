@@ -131,7 +131,8 @@ def test_every_name_in_all_resolves(package):
 def test_the_main_jobs_are_at_the_top():
     import granstress as gs
 
-    for name in ("load_array", "import_packing", "jam", "analyze", "respond", "run_ensemble"):
+    jobs = ("load_array", "import_packing", "jam", "analyze", "respond", "run_ensemble")
+    for name in (*jobs, "modes", "elastic", "bloch_scan", "measured_forces"):
         assert name in gs.__all__ and callable(getattr(gs, name))
 
 

@@ -90,3 +90,10 @@ def test_the_other_periodic_entry_points_take_the_same_inputs():
     for call in (gs.measured_forces, gs.PeriodicAnalysis, closed_form_report):
         with pytest.raises(gs.InputError, match="got int$"):
             call(3)
+
+
+def test_modes_and_elastic_refuse_a_number_the_same_way():
+    with pytest.raises(gs.InputError, match="^array: .*got int$"):
+        gs.modes(42, (1, 0))
+    with pytest.raises(gs.InputError, match="^array: .*got int$"):
+        gs.elastic(42)
