@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from clitools import granstress_command
+from clitools import default_sigint, granstress_command
 
 import granstress.report.runner as runner
 import granstress.report.sections as registry
@@ -174,6 +174,7 @@ def _spawn(out: Path, cwd: Path) -> subprocess.Popen:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         env=ENV,
+        preexec_fn=default_sigint,
     )
 
 
@@ -246,7 +247,7 @@ def test_sigint_during_the_heavy_imports_is_one_line_and_130(tmp_path):
     )
     proc = subprocess.Popen(
         [sys.executable, "-c", code], cwd=tmp_path, stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE, env=ENV,
+        stderr=subprocess.PIPE, env=ENV, preexec_fn=default_sigint,
     )  # fmt: skip
     assert proc.stdout.readline().strip() == b"ready"
     proc.send_signal(signal.SIGINT)

@@ -350,24 +350,98 @@ def main(argv: list[str] | None = None) -> int:
     int
         The exit code (see the module docstring).
     """
+    console = _is_console()
     old: dict = {}
     stop = _no_watchdog
+    code = 1
     try:
-        old = _install_signals()
-        if old:
-            stop = _start_watchdog()
-        return _main(argv)
+        try:
+            old = _install_signals()
+            if old:
+                stop = _start_watchdog()
+            code = _main(argv)
+        finally:
+            if console:  # from here on a signal exits at once, with one line
+                _exit_on_signals(old)
+            stop()
     except KeyboardInterrupt:
-        _say("interrupted")
-        return 130
+        code = _signalled(signal.SIGINT)
     except Terminated as exc:
-        _say("terminated")
-        return SIGNAL_EXIT.get(exc.signum, 128 + exc.signum)
+        code = _signalled(exc.signum)
     finally:
-        stop()
-        for sig, handler in old.items():
-            if handler is not None:
-                signal.signal(sig, handler)
+        if not console:
+            for sig, handler in old.items():
+                if handler is not None:
+                    signal.signal(sig, handler)
+    if console:
+        _finish(code)  # pragma: no cover - exits the process
+    return code
+
+
+def _finish(code: int) -> None:  # pragma: no cover - exits the process
+    """End the console script: run the exit hooks (atexit, other threads) while a signal
+    still exits with one line and its code (:func:`_exit_on_signals`), then leave without
+    the interpreter's shutdown, where Python restores the default handlers and a late
+    SIGTERM or SIGINT would end the process with no word."""
+    import threading
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (AttributeError, OSError, ValueError):
+            pass
+    me = threading.current_thread()
+    for thread in threading.enumerate():
+        if thread is not me and not thread.daemon:
+            thread.join()
+    try:
+        import atexit
+
+        atexit._run_exitfuncs()
+    except BaseException:  # noqa: BLE001 - the exit code is already decided
+        pass
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (AttributeError, OSError, ValueError):
+            pass
+    os._exit(code)
+
+
+def _signal_code(signum: int) -> int:
+    return 130 if signum == signal.SIGINT else SIGNAL_EXIT.get(signum, 128 + signum)
+
+
+def _signalled(signum: int) -> int:
+    """The one line of a command ended by a signal; returns its exit code."""
+    _say("interrupted" if signum == signal.SIGINT else "terminated")
+    return _signal_code(signum)
+
+
+def _exit_on_signals(handled: dict) -> None:
+    """After the command (console script only): SIGINT, SIGTERM and SIGHUP, unless
+    ignored from the start, remove the registered temporaries, write one line and exit
+    with the signal's code at once, so that a signal just after the output, or during
+    the interpreter's shutdown, never prints a traceback."""
+
+    def leave(signum, frame):  # pragma: no cover - exits the process
+        try:
+            from granstress.core.estimates import remove_temporaries
+
+            remove_temporaries()
+        except BaseException:  # noqa: BLE001 - exiting regardless
+            pass
+        word = b"interrupted" if signum == signal.SIGINT else b"terminated"
+        try:
+            os.write(2, b"granstress: " + word + b"\n")
+        finally:
+            os._exit(_signal_code(signum))
+
+    for sig in handled:
+        try:
+            signal.signal(sig, leave)
+        except (ValueError, OSError):  # pragma: no cover - not the main thread
+            pass
 
 
 def _main(argv: list[str] | None) -> int:

@@ -223,9 +223,9 @@ def run(args: argparse.Namespace) -> int:
     if args.output is None and not args.json:
         raise InputError("-o", "give the output file (-o OUT.json), or --json for the counts")
     inputs = (args.file, args.contacts)
-    out_path = (
-        None if args.output is None else check_output_path(args.output, "-o", (".json",), inputs)
-    )
+    out_path = None
+    if args.output is not None:
+        out_path = check_output_path(args.output, "-o", (".json",), inputs, devices=True)
     result = import_packing(
         args.file,
         args.format,

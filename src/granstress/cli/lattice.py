@@ -19,10 +19,9 @@ from __future__ import annotations
 import argparse
 import json
 import re
-import sys
 from typing import Any
 
-from granstress.cli.common import parse_float, parse_int, parse_ints
+from granstress.cli.common import parse_float, parse_int, parse_ints, write_stdout
 from granstress.core.errors import InputError
 from granstress.model.generators import (
     DIMENSIONS,
@@ -271,7 +270,7 @@ def _cell_options(args: argparse.Namespace, d: int) -> tuple[Any, float | None, 
 def run(args: argparse.Namespace) -> int:
     """Run ``granstress lattice``."""
     if args.list:
-        sys.stdout.write(listing() + "\n")
+        write_stdout(listing() + "\n")
         return 0
     name, params, where = collect_parameters(args)
     cell = _cell_options(args, DIMENSIONS[name])
@@ -288,5 +287,5 @@ def run(args: argparse.Namespace) -> int:
         else:
             array = disordered_supercell(array, S, amplitude, seed)
     text = dumps_array(array, indent=None if args.compact else 2)
-    sys.stdout.write(text + "\n")
+    write_stdout(text + "\n")
     return 0

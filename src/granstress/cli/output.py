@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import io
 import os
 import sys
 from collections.abc import Callable, Iterable, Sequence
@@ -70,6 +71,7 @@ def check_output_path(
     field: str,
     suffixes: Sequence[str],
     inputs: Iterable[object] = (),
+    devices: bool = False,
 ) -> Path:
     """Check that an output file can be written exactly at ``path``.
 
@@ -86,6 +88,10 @@ def check_output_path(
         Accepted suffixes, lower case with the dot (``(".png", ".pdf")``).
     inputs : iterable of path-like
         The command's input files, which the output must not be.
+    devices : bool
+        Accept a character device or a stream named through ``/dev`` (``/dev/null``,
+        ``/dev/stdout``) whatever its name, written straight through (for outputs of
+        one format; a figure's format follows its suffix).
 
     Returns
     -------
@@ -101,6 +107,13 @@ def check_output_path(
     """
     text = os.fspath(path)
     allowed = ", ".join(suffixes)
+    if devices and text.strip() and "\0" not in text:
+        try:
+            target = atomic.check_output_path(text, inputs, field=field)
+        except InputError:
+            target = None
+        if target is not None and target.direct:
+            return target.path
     if not text.strip():
         raise InputError(field, f"the file name must not be empty (use a name ending in {allowed})")
     if "\0" in text:
@@ -257,8 +270,21 @@ def write_stdout(text: str) -> None:
     if _STDOUT_CLOSED or sys.stdout is None:
         raise OutputError("cannot write to standard output: it is closed")
     try:
-        sys.stdout.write(safe_text(text))
-        sys.stdout.flush()
+        raw = getattr(sys.stdout, "buffer", None)
+        if isinstance(raw, io.RawIOBase):
+            # unbuffered (PYTHONUNBUFFERED=1, python -u): the text layer writes through
+            # to the file and ignores a partial write to a pipe, so loop until all of
+            # it is written or the write fails
+            sys.stdout.flush()
+            data = memoryview(safe_text(text).encode(sys.stdout.encoding or "utf-8"))
+            while data:
+                n = raw.write(data)
+                if not n:
+                    raise OSError(errno.EAGAIN, "standard output accepts no more data")
+                data = data[n:]
+        else:
+            sys.stdout.write(safe_text(text))
+            sys.stdout.flush()
     except (OSError, ValueError) as exc:
         silence_stdout()
         raise stdout_error(exc) from None
