@@ -56,3 +56,25 @@ def test_progress_reports_every_distinct_point() -> None:
     assert [s for s, _ in seen] == ["Bloch scan"] * 10
     fractions = [f for _, f in seen]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
+
+
+def test_analyze_refuses_the_scan_before_the_analysis(tmp_path, monkeypatch, capsys) -> None:
+    """``analyze --bloch-scan`` of a scan that cannot fit: one line, exit 2, no analysis."""
+    import granstress.cli.analyze as cli_analyze
+    from granstress.cli import main
+    from granstress.model.io import dumps_array
+
+    big = generate("square_disks").supercell(supercell_matrix([20, 20], 2))
+    path = tmp_path / "big.json"
+    path.write_text(dumps_array(big))
+
+    def no_analysis(*args, **kwargs):
+        raise AssertionError("the analysis ran before the refusal")
+
+    monkeypatch.setattr(cli_analyze, "analyze", no_analysis)
+    monkeypatch.setenv("GRANSTRESS_MEMORY_LIMIT", "10M")
+    rc = main(["analyze", str(path), "--bloch-scan", "16", "--solver", "dense"])
+    out, err = capsys.readouterr()
+    assert rc == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("granstress: error: --bloch-scan: ")
+    assert "130 wavevectors" in err and "10 MiB of memory available" in err

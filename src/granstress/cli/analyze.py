@@ -49,7 +49,7 @@ from granstress.model.array import PeriodicArray
 from granstress.model.io import load_array
 from granstress.model.scale import normalise
 from granstress.periodic.analysis import PeriodicAnalysis, Progress, analyze
-from granstress.periodic.bloch import MAX_GRID, BlochScan, bloch_scan
+from granstress.periodic.bloch import MAX_GRID, BlochScan, bloch_scan, check_bloch_scan
 from granstress.periodic.forces import IncompleteForces, MeasuredForces
 
 _T = TypeVar("_T")
@@ -170,6 +170,8 @@ def run(args: argparse.Namespace) -> int:
     if plot_to is not None and grid is None:
         raise InputError("--bloch-plot", "needs --bloch-scan N")
     plot_path = check_plot_path(plot_to, "--bloch-plot", inputs=(args.file,))
+    if grid is not None:  # a scan that cannot fit is refused before the analysis
+        check_bloch_scan(array, grid, _bloch_solver(args.solver), field="--bloch-scan")
     show = not getattr(args, "no_progress", False)
     with progress_reporter(array, enabled=show) as progress:
         an = _guarded(

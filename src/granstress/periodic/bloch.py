@@ -68,6 +68,7 @@ __all__ = [
     "bloch_line",
     "bloch_scan",
     "bloch_scan_estimate",
+    "check_bloch_scan",
     "displacement_singular_values",
 ]
 
@@ -499,6 +500,41 @@ def bloch_scan_estimate(
     return Estimate(what, per_bytes + results, (P + 1) * per_seconds)
 
 
+def check_bloch_scan(
+    array: PeriodicArray,
+    N: int,
+    solver: str = "auto",
+    n_values: int = N_VALUES,
+    field: str = "bloch_scan",
+) -> Estimate:
+    """Refuse a Bloch scan that cannot fit or would take too long; else its estimate.
+
+    :func:`bloch_scan` calls it first; a command calls it before its other work, so
+    that a scan it would refuse is refused before an analysis of minutes.
+
+    Parameters
+    ----------
+    array, N, solver, n_values
+        As in :func:`bloch_scan_estimate`.
+    field : str
+        The field (option) named by the error.
+
+    Returns
+    -------
+    Estimate
+        The estimate (``estimate.slow``: worth a line on standard error).
+
+    Raises
+    ------
+    InputError
+        With the estimate and the memory available
+        (:func:`granstress.core.estimates.check_fits`).
+    """
+    est = bloch_scan_estimate(array, N, solver, n_values)
+    check_fits(est, field, "use a smaller grid (or the sparse solver for a large cell)")
+    return est
+
+
 def bloch_scan(
     array: PeriodicArray,
     N: int,
@@ -548,11 +584,7 @@ def bloch_scan(
         raise InputError("solver", f"must be auto, dense or sparse, got {solver!r}")
     n_values = max(int(n_values), 1)
     N = int(N)
-    check_fits(
-        bloch_scan_estimate(array, N, solver, n_values),
-        "bloch_scan",
-        "use a smaller grid (or the sparse solver for a large cell)",
-    )
+    check_bloch_scan(array, N, solver, n_values)
     a = array
     d = a.dimension
     m = a.n_equations
