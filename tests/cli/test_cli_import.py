@@ -9,10 +9,8 @@ import numpy as np
 import pytest
 from packingfiles import fcc_crystal, hex_crystal, jammed_disks, run_lammps
 
-import granstress.cli.importer as importer
 from granstress.cli import main
 from granstress.model.io import load_array
-from granstress.model.packings.importing import import_packing
 
 SQ2 = float(np.sqrt(2.0))
 
@@ -76,30 +74,6 @@ def test_jammed_backbone_analysis_counts(tmp_path: Path, jammed: dict, capsys) -
     )
     assert rc == 0 and "rattlers removed" in text
     assert out2.read_text() == out.read_text()
-
-
-def test_force_outside_self_stresses_dense_and_sparse_agree(jammed: dict, monkeypatch) -> None:
-    res = import_packing(jammed["dump"], contacts=jammed["contacts"])
-    arr = res.array
-    assert importer.force_outside_self_stresses(arr) < 1e-8
-    rng = np.random.default_rng(5)
-    noisy = type(arr)(
-        arr.lattice,
-        arr.names,
-        arr.centers,
-        arr.between,
-        arr.offsets,
-        arr.points,
-        arr.normals,
-        arr.friction,
-        forces=arr.forces * (1 + 0.2 * rng.normal(size=arr.n_contacts)),
-    )
-    dense = importer.force_outside_self_stresses(noisy)
-    assert 0.01 < dense < 1.0
-    monkeypatch.setattr(importer, "DENSE_UNKNOWNS", 0)
-    sparse = importer.force_outside_self_stresses(noisy)
-    assert sparse == pytest.approx(dense, rel=1e-6)
-    assert importer.force_outside_self_stresses(arr) < 1e-8
 
 
 def test_friction_keeps_force_vectors(tmp_path: Path, capsys) -> None:

@@ -6,8 +6,8 @@ file or a plain table (:mod:`granstress.model.packings.importing`), finds the co
 rattlers and writes the array (the contract's JSON, with ``radius``,
 ``source_id`` and ``force``). ``--json`` prints the counts; with measured forces it
 adds how well they balance (``force_balance_residual``) and how far they are from the
-self-stresses of the backbone (``force_outside_self_stresses``,
-:func:`force_outside_self_stresses`).
+self-stresses of the backbone (``force_outside_self_stresses``, computed by
+:func:`granstress.periodic.forces.measured_forces`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,6 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from granstress.cli.common import (
     Outputs,
@@ -27,98 +25,31 @@ from granstress.cli.common import (
     write_stdout,
 )
 from granstress.core.errors import InputError
-from granstress.core.linalg import RANK_RTOL, subspaces
 from granstress.core.serialize import dumps
 from granstress.model.array import PeriodicArray
 from granstress.model.compliance import Interaction, stiffness_source, with_interaction
 from granstress.model.io import dumps_array, write_array
 from granstress.model.packings.importing import FORMATS, import_packing
-from granstress.periodic.equilibrium import EquilibriumOperator
 
-__all__ = ["force_outside_self_stresses", "measured_unknowns", "register", "run"]
-
-#: Cells with at most this many unknowns get the self-stress basis from a dense SVD.
-DENSE_UNKNOWNS = 400
+__all__ = ["force_outside_self_stresses", "register", "run"]
 
 #: Arrays with more contacts than this are written as compact JSON (one line).
 COMPACT_CONTACTS = 20000
 
 
-def measured_unknowns(array: PeriodicArray) -> np.ndarray | None:
-    """The measured forces as a vector of unknowns (column order of E), or None.
+def force_outside_self_stresses(array: PeriodicArray) -> float | None:
+    """The measured forces' part outside the self-stress space, ``|x - P x| / |x|``
+    (:func:`granstress.periodic.forces.measured_forces`, the one path for measured
+    forces, as in ``analyze --json``); None without forces on every contact or when
+    every force is zero (nothing to compare)."""
+    from granstress.periodic.forces import measured_forces
 
-    ``phi`` for a frictionless contact, the d components of ``f`` for a rough one;
-    None without forces or when some contact has none.
-    """
-    if array.forces is None:
+    if array.forces is None or np.isnan(array.force_vectors).any():
         return None
-    f = array.force_vectors
-    if np.isnan(f).any():
-        return None
-    phi = array.normal_forces
-    if array.friction.all():
-        return f.reshape(-1)
-    if not array.friction.any():
-        return np.asarray(phi, dtype=float)
-    return np.concatenate(
-        [f[c] if array.friction[c] else phi[c : c + 1] for c in range(array.n_contacts)]
-    )
-
-
-def force_outside_self_stresses(array: PeriodicArray, rtol: float = RANK_RTOL) -> float | None:
-    """Relative norm of the part of the measured forces outside the self-stress space.
-
-    The self-stresses are the null space of E(0) (periodic force states with no
-    load). Balanced forces lie in it, so the value is 0 up to round-off; it is
-    ``|x - P x| / |x|`` with ``P`` the projection onto the null space.
-
-    Small cells (at most ``DENSE_UNKNOWNS`` unknowns) take the self-stress basis of a
-    dense SVD with the rank tolerance ``rtol``; larger ones project onto the row
-    space of E(0) with a sparse solve (the d force rows of grain 0 dropped, which
-    removes the translations and leaves the row space unchanged), or sparse least
-    squares when that system is singular.
-
-    Parameters
-    ----------
-    array : PeriodicArray
-        An array with measured forces.
-    rtol : float
-        Rank tolerance of the dense path.
-
-    Returns
-    -------
-    float or None
-        None without forces.
-    """
-    x = measured_unknowns(array)
-    if x is None:
-        return None
-    norm = float(np.linalg.norm(x))
-    if norm == 0.0:
-        return 0.0
-    op = EquilibriumOperator(array)
-    if array.n_unknowns <= DENSE_UNKNOWNS:
-        null = subspaces(op.matrix(None, sparse=False), "E(0)", rtol).right_null
-        outside = x - null @ (null.T @ x)
-        return float(np.linalg.norm(outside)) / norm
-    E = sp.csr_array(op.matrix(None, sparse=True))
-    d = array.dimension
-    Er = E[d:, :]
-    A = (Er @ Er.T).tocsc()
-    b = Er @ x
     try:
-        with np.errstate(all="ignore"):
-            z = spla.splu(A).solve(b)
-        row = Er.T @ z
-        ok = np.all(np.isfinite(row)) and np.linalg.norm(Er @ (x - row)) <= 1e-8 * max(
-            float(np.linalg.norm(b)), 1e-300
-        )
-    except RuntimeError:
-        ok = False
-    if not ok:
-        z = spla.lsqr(Er.T, x, atol=1e-14, btol=1e-14, iter_lim=20 * A.shape[0])[0]
-        row = Er.T @ z
-    return float(np.linalg.norm(row)) / norm
+        return float(measured_forces(array).outside_self_stresses)
+    except InputError:  # every force zero
+        return None
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
