@@ -36,15 +36,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from itertools import product
 
 import numpy as np
 import scipy.linalg as sla
 
 from granstress.core.errors import AnalysisError, InputError
-from granstress.core.linalg import ext_gcd
 from granstress.model.array import PeriodicArray
 from granstress.periodic.equilibrium import EquilibriumOperator
+from granstress.transmission.slab import layer_basis
 
 #: Default tolerance on ``|ln|lam||`` (per layer) under which a mode is propagating.
 PROPAGATING_TOL = 1e-6
@@ -184,18 +183,11 @@ def layer_frame(array: PeriodicArray, layer: Sequence = (1, 0)) -> LayerFrame:
     if rows.shape != (d - 1, d) or not np.all(np.equal(np.mod(rows, 1), 0)):
         raise InputError("layer", f"must be {d - 1} integer vector(s) of length {d}")
     rows = rows.astype(np.int64)
-    U = _complete_basis(rows)
+    # the one layer basis, shared with the slab solver: the same stacking vector M
+    U = layer_basis(array, rows[0] if d == 2 else rows)
     lat = array.lattice
     Lc = U[:-1] @ lat
     along, down = frame_from_vectors(Lc)
-    M = U[-1] @ lat
-    if M @ down > 0:
-        U[-1] = -U[-1]
-        M = -M
-    # reduce the in-layer part of M by whole layer vectors
-    coef = np.linalg.lstsq(Lc.T, M - (M @ down) * down, rcond=None)[0]
-    red = np.rint(coef).astype(np.int64)
-    U[-1] = U[-1] - red @ U[:-1]
     M = U[-1] @ lat
     return LayerFrame(
         basis=U,
@@ -205,28 +197,6 @@ def layer_frame(array: PeriodicArray, layer: Sequence = (1, 0)) -> LayerFrame:
         down=down,
         spacing=float(-(M @ down)),
     )
-
-
-def _complete_basis(rows: np.ndarray) -> np.ndarray:
-    """A unimodular integer matrix whose first rows are ``rows``."""
-    d = rows.shape[1]
-    if d == 2:
-        I, J = (int(v) for v in rows[0])
-        g, x, y = ext_gcd(I, J)
-        if g != 1:
-            raise InputError("layer", f"(I, J) = ({I}, {J}) must have gcd 1")
-        # I*x + J*y = 1  ->  det [[I, J], [-y, x]] = 1
-        return np.array([[I, J], [-y, x]], dtype=np.int64)
-    best = None
-    for m in product(range(-4, 5), repeat=d):
-        U = np.vstack([rows, np.array(m, dtype=np.int64)])
-        if round(abs(np.linalg.det(U))) == 1:
-            score = sum(abs(v) for v in m)
-            if best is None or score < best[0]:
-                best = (score, U)
-    if best is None:
-        raise InputError("layer", "the layer vectors do not span a primitive lattice plane")
-    return best[1].copy()
 
 
 # --------------------------------------------------------------------- the pencil
