@@ -82,6 +82,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     _add_slab_options(p)
     _add_load_options(p)
     _add_solver_options(p)
+    _add_elastic_options(p)
     p.add_argument(
         "--plot",
         metavar="PNG",
@@ -105,12 +106,11 @@ def _add_slab_options(p: argparse.ArgumentParser) -> None:
     """Size, layer vector and boundaries of the slab."""
     p.add_argument(
         "--width",
-        required=True,
         nargs="+",
         metavar="W",
         help="cells along the layer vector (3D: one or two numbers)",
     )
-    p.add_argument("--depth", required=True, metavar="H", help="number of layers")
+    p.add_argument("--depth", metavar="H", help="number of layers")
     p.add_argument(
         "--layer",
         nargs="+",
@@ -189,6 +189,85 @@ def _add_solver_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--depths", nargs="+", metavar="T", help="layers whose transmitted profile --stream keeps"
     )
+
+
+def _add_elastic_options(p: argparse.ArgumentParser) -> None:
+    """Compliant grains: the elastic response of a periodic packing (docs/elastic.md)."""
+    p.add_argument(
+        "--closure",
+        choices=("rigid", "elastic"),
+        default="rigid",
+        help="rigid (default): forces from the statics of a slab; elastic: compliant grains, "
+        "the response of the periodic cell to --point-force",
+    )
+    p.add_argument(
+        "--point-force",
+        nargs="+",
+        metavar="X",
+        help="--closure elastic: GRAIN FX FY [FZ], a force on one grain (name or index), "
+        "balanced by -F/N on every grain",
+    )
+    p.add_argument(
+        "--coarse-grain",
+        metavar="W",
+        default=None,
+        help="--closure elastic: Gaussian width of the coarse-grained stress increment and "
+        "of the continuum comparison",
+    )
+    p.add_argument(
+        "--no-prestress",
+        action="store_true",
+        help="--closure elastic: drop the prestress term of the stiffness matrix",
+    )
+
+
+def _run_elastic(args: argparse.Namespace) -> int:
+    """``respond --closure elastic --point-force G FX FY [FZ]``: the periodic cell."""
+    from granstress.transmission.elastic import elastic_response
+
+    for name in ("width", "depth", "layer", "plot", "vtk", "stream"):
+        if getattr(args, name, None):
+            raise InputError(
+                name.replace("_", "-"),
+                "not with --closure elastic (the response of the periodic cell; slabs of "
+                "compliant grains are not available yet)",
+            )
+    if not args.point_force:
+        raise InputError("point-force", "--closure elastic needs --point-force GRAIN FX FY [FZ]")
+    array = load_array(args.file)
+    d = array.dimension
+    if len(args.point_force) != d + 1:
+        raise InputError("point-force", f"give GRAIN and {d} force components")
+    force = parse_floats(args.point_force[1:], "point-force")
+    width = None
+    if args.coarse_grain is not None:
+        width = parse_floats([args.coarse_grain], "coarse-grain")[0]
+    resp = elastic_response(
+        array,
+        _grain(args.point_force[0], array),
+        force,
+        prestress=not args.no_prestress,
+        coarse_grain=width,
+    )
+    if args.json:
+        text = dumps(resp)
+    else:
+        df = resp.contact_force_increments
+        lines = [
+            f"elastic response of the periodic cell: force {_vec(resp.force)} on grain "
+            f"{resp.grain}, -F/N on every grain (stiffness {resp.stiffness_source}, prestress "
+            f"{'on' if resp.prestress else 'off'})",
+            f"{len(df)} contact force increments: largest compression {df.max():.4g}, "
+            f"largest decrease {df.min():.4g}; residual {resp.residual:.2g}",
+        ]
+        if resp.deviation is not None:
+            lines.append(
+                f"coarse-grained at W = {resp.width:g} on a {'x'.join(map(str, resp.grid))} "
+                f"grid: relative deviation from the continuum beyond 2W {resp.deviation:.3g}"
+            )
+        text = "\n".join(lines) + "\n"
+    write_stdout(text if text.endswith("\n") else text + "\n")
+    return 0
 
 
 # ---------------------------------------------------------------------- parsing
@@ -282,6 +361,11 @@ def _respond(
         )
     except SingularSystemError as exc:
         hint = "" if auto_layer else " --layer auto picks a layer vector that avoids it;"
+        if array.n_unknowns > array.n_equations:
+            hint += (
+                " --closure elastic --point-force GRAIN FX FY gives the response of "
+                "compliant grains;"
+            )
         raise SingularSystemError(
             f"{exc} (on the command line:{hint} --least-squares gives the least-squares forces)"
         ) from None
@@ -324,6 +408,14 @@ def run(args: argparse.Namespace) -> int:
     int
         0 on success (errors are raised as GranstressError).
     """
+    if args.closure == "elastic":
+        return _run_elastic(args)
+    for name in ("point_force", "coarse_grain", "no_prestress"):
+        if getattr(args, name) not in (None, False):
+            raise InputError(name.replace("_", "-"), "only with --closure elastic")
+    for name in ("width", "depth"):
+        if getattr(args, name) is None:
+            raise InputError(name, "required for a slab (--closure rigid)")
     t_start = time.perf_counter()
     plot_path = check_plot_path(args.plot, "plot", inputs=(args.file,))
     vtk_path = (
