@@ -104,3 +104,17 @@ def test_missing_lammps_is_a_one_line_error(monkeypatch):
         E.load_lammps()
     assert "install granstress[lammps]" in str(exc.value)
     assert "\n" not in str(exc.value)
+
+
+def test_lammps_errors_are_one_line(monkeypatch):
+    # LAMMPS raises a plain Exception with its own text: it becomes one line, exit code 1
+    err = E.lammps_error(Exception("ERROR on proc 0: Failed to allocate 8000000000 bytes\n"))
+    assert isinstance(err, E.LammpsError) and err.exit_code == 1
+    assert "out of memory" in str(err) and "\n" not in str(err)
+
+    def fail(self, *args, **kwargs):
+        raise Exception("ERROR on proc 0: Failed to allocate 1 bytes for array atom:x")
+
+    monkeypatch.setattr(E.LammpsSystem, "_setup", fail)
+    with pytest.raises(E.LammpsError, match="LAMMPS ran out of memory"):
+        E.jam_lammps(2, 64, 1e-3, seed=1)

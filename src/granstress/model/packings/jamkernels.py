@@ -40,6 +40,7 @@ def pair_forces(
         for b in range(d):
             F[a, b] = 0.0
     dx = np.empty(d)
+    half = 0.5 * box
     energy = 0.0
     fsum = 0.0
     nc = 0
@@ -49,7 +50,11 @@ def pair_forces(
         r2 = 0.0
         for b in range(d):
             t = x[j, b] - x[i, b]
-            t -= box * np.rint(t / box)
+            # nearest image (grains stay within a few diameters of the box)
+            while t > half:
+                t -= box
+            while t < -half:
+                t += box
             dx[b] = t
             r2 += t * t
         s_inv = inv_s[k]

@@ -8,9 +8,16 @@ does):
 
 - frictionless grains, harmonic law: ``pair_style harmonic/cut`` with
   ``E = k (s - r)**2``, ``k = 1 / (2 s**2)`` for every pair of grain types;
-- frictionless grains, Hertzian law: ``pair_style lepton`` with the expression
-  ``0.4 (1 - r/s)**2.5`` (the same ``U = (1 - r/s)**(5/2) / (5/2)``);
-- ``min_style fire`` to the residual the search asks for, ``change_box ... remap``
+- frictionless grains, Hertzian law: ``pair_style granular`` with the ``hertz``
+  normal model, no damping and no tangential force, and the stiffness per type pair
+  that gives the same ``U = (1 - r/s)**(5/2) / (5/2)``;
+- the minimisations (:class:`LammpsSettings`): ``min_style cg`` for the coarse ones
+  (the fewest force evaluations of the styles measured in bench/jam.py), ``min_style
+  fire`` for the polish down to round-off, with the time step set from the stiffest
+  contact so that FIRE's largest step (10 time steps) is the built-in engine's
+  (LAMMPS's default 0.005 made FIRE take 5.5 times more steps); every minimisation
+  is repeated until the largest net force, not LAMMPS's 2-norm, is within the
+  tolerance of the mean contact force of the final state; ``change_box ... remap``
   for every rescaling;
 - frictional grains (``friction = mu > 0``): ``pair_style granular`` with the same
   normal law (``hooke`` for harmonic, ``hertz`` for Hertzian, with the stiffness
@@ -32,6 +39,7 @@ import math
 import os
 import sys
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -40,6 +48,7 @@ from granstress.core.errors import GranstressError, InputError
 from granstress.model.packings import pressuresearch as PS
 from granstress.model.packings import softgrains as J
 from granstress.model.packings.jamresult import JamResult, build_jam_result
+from granstress.model.packings.minimisers import DT_FACTOR
 from granstress.model.packings.pressuresearch import SearchBounds
 
 #: Message of the error raised when the lammps extra is not installed.
@@ -63,6 +72,23 @@ MAX_FIRE_STEPS_PER_GRAIN = 100
 
 class LammpsMissing(GranstressError):
     """The ``lammps`` module (extra ``granstress[lammps]``) cannot be loaded."""
+
+
+class LammpsError(GranstressError):
+    """LAMMPS stopped with an error (out of memory, a failed command): one line,
+    exit code 1 on the command line (a failure of the environment, not of the input)."""
+
+    exit_code = 1
+
+
+def lammps_error(exc: BaseException) -> LammpsError:
+    """A LAMMPS exception (``ERROR on proc 0: Failed to allocate ...``) as one line."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    text = text.removeprefix("Exception:").strip()
+    low = text.lower()
+    if "allocate" in low or "memory" in low:
+        return LammpsError(f"LAMMPS ran out of memory ({text})")
+    return LammpsError(f"LAMMPS failed ({text})")
 
 
 def load_lammps() -> Any:
@@ -102,6 +128,32 @@ def _types(radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return inverse.astype(int) + 1, values
 
 
+@dataclass(frozen=True)
+class LammpsSettings:
+    """How the LAMMPS engine minimises (measured against each other in bench/jam.py).
+
+    Attributes
+    ----------
+    coarse_style : str
+        ``min_style`` of the coarse minimisations (``cg`` or ``fire``); Hertzian
+        grains (``pair_style granular``, which tallies no energy for a line search)
+        always use ``fire``.
+    polish_style : str
+        ``min_style`` of the minimisations down to round-off.
+    timestep : float or None
+        LAMMPS time step; None: FIRE's largest step (10 time steps) equal to the
+        built-in engine's, ``DT_FACTOR / sqrt(2 (d + 1) k_max)``.
+    rounds : int
+        Most ``minimize`` commands per minimisation while the largest net force is
+        above the tolerance.
+    """
+
+    coarse_style: str = "cg"
+    polish_style: str = "fire"
+    timestep: float | None = None
+    rounds: int = 20
+
+
 class LammpsSystem:
     """A LAMMPS instance holding the soft grains; the :class:`~jamming.PressureEngine`.
 
@@ -124,8 +176,10 @@ class LammpsSystem:
         law: str,
         dimension: int,
         friction: float = 0.0,
+        settings: LammpsSettings | None = None,
     ) -> None:
         lammps = load_lammps()
+        self.settings = settings if settings is not None else LammpsSettings()
         self.lmp = lammps.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
         self.constants = lammps.constants
         self.radii = np.asarray(radii, dtype=float)
@@ -176,7 +230,12 @@ class LammpsSystem:
             for a, b, s in self._pairs_of_types(type_radii):
                 self.lmp.command(f"pair_coeff {a} {b} {_f(1.0 / (2.0 * s * s))} {_f(s)}")
         if not self.friction:
-            self.lmp.command("min_style fire")
+            k_max = 1.0 / (2.0 * float(self.radii.min())) ** 2
+            dt = self.settings.timestep
+            if dt is None:
+                dt = DT_FACTOR / math.sqrt(2.0 * (d + 1) * k_max) / 10.0
+            self.lmp.command(f"timestep {_f(dt)}")
+            self._style = ""
         if d == 2:
             self.lmp.command("fix twod all enforce2d")
         cut = "radius" if self.granular else "type"
@@ -306,25 +365,44 @@ class LammpsSystem:
 
     # ------------------------------------------------------------------ PressureEngine
     def minimise(self, polish: bool) -> tuple[int, float]:
-        """FIRE (frictionless) or damped dynamics (frictional); returns (steps, residual)."""
+        """CG or FIRE (frictionless) or damped dynamics (frictional); (steps, residual)."""
         if self.friction:
             return self._relax(polish)
-        c = self.contacts()
-        fmean = self._mean_force(c) or 1.0
+        style = self.settings.polish_style if polish else self.settings.coarse_style
+        if self.granular:  # pair granular tallies no energy: no line search on it
+            style = "fire"
+        if style != self._style:
+            self.lmp.command(f"min_style {style}")
+            self._style = style
         eps = np.finfo(float).eps
         k_max = 1.0 / (2.0 * float(self.radii.min())) ** 2
         floor = 10.0 * eps * self.box * k_max * math.sqrt(self.n * self.d)
-        # LAMMPS's ftol bounds the 2-norm of the global force vector; the coarse
-        # minimisations stop when it is below COARSE_FTOL times the mean contact force
-        # (tighter than the numpy engine's largest-force rule: looser, the pressure of
-        # a packing still relaxing towards unjamming misleads the search), the polish
-        # at the round-off floor
-        ftol = floor if polish else PS.COARSE_FTOL * fmean
-        before = int(self.lmp.get_thermo("step"))
-        steps = MAX_FIRE_STEPS + MAX_FIRE_STEPS_PER_GRAIN * self.n
-        self.lmp.command(f"minimize 0.0 {_f(ftol)} {steps} {2 * steps}")
-        steps = int(self.lmp.get_thermo("step")) - before
-        return steps, self.residual()
+        first = int(self.lmp.get_thermo("step"))
+        cap = MAX_FIRE_STEPS + MAX_FIRE_STEPS_PER_GRAIN * self.n
+        res = float("inf")
+        for _ in range(self.settings.rounds):
+            # LAMMPS's ftol bounds the 2-norm of the global force vector; that, below
+            # COARSE_FTOL times the present mean contact force, bounds the largest net
+            # force; each round re-reads the mean force, and the loop ends on the
+            # largest-force rule of the built-in engine (the polish at round-off)
+            c = self.contacts()
+            fmean = self._mean_force(c)
+            if fmean == 0.0:
+                res = 0.0
+                break
+            res = self.residual(c)
+            if not polish and res <= PS.COARSE_FTOL:
+                break
+            ftol = floor if polish else PS.COARSE_FTOL * fmean
+            before = int(self.lmp.get_thermo("step"))
+            self.lmp.command(f"minimize 0.0 {_f(ftol)} {cap} {2 * cap}")
+            if polish:  # one minimisation to the round-off floor
+                res = self.residual()
+                break
+            if int(self.lmp.get_thermo("step")) - before <= 1:  # nothing left to gain
+                res = self.residual()
+                break
+        return int(self.lmp.get_thermo("step")) - first, res
 
     def _relax(self, polish: bool) -> tuple[int, float]:
         tol = FRICTION_FTOL if polish else 10 * FRICTION_FTOL
@@ -374,6 +452,7 @@ def jam_lammps(
     progress: PS.ProgressFn | None = None,
     start: tuple[np.ndarray, float] | None = None,
     ranks: int = 1,
+    settings: LammpsSettings | None = None,
 ) -> JamResult:
     """A jammed packing made by LAMMPS: same arguments as :func:`jamming.jam`.
 
@@ -390,6 +469,8 @@ def jam_lammps(
         numpy engine's).
     ranks : int
         MPI ranks (1: LAMMPS in this process).
+    settings : LammpsSettings, optional
+        Minimiser styles and time step (default :class:`LammpsSettings`).
 
     Returns
     -------
@@ -419,7 +500,12 @@ def jam_lammps(
         raise InputError(
             "grains", f"too few grains: the box ({L:.3g}) must exceed twice the cutoff"
         )
-    system = LammpsSystem(radii, x, L, law, dimension, friction)
+    try:
+        system = LammpsSystem(radii, x, L, law, dimension, friction, settings)
+    except (LammpsMissing, InputError):
+        raise
+    except Exception as exc:  # LAMMPS raises plain Exceptions
+        raise lammps_error(exc) from None
     try:
         rtol = pressure_rtol if not friction else max(pressure_rtol, 1e-2)
         k, iterations, _ = PS.pressure_search(
@@ -433,6 +519,14 @@ def jam_lammps(
             bounds=bounds,
         )
         return _result(system, pressure, k, iterations, law, seed, polydispersity, t0)
+    except GranstressError:
+        raise
+    except MemoryError:
+        raise LammpsError("out of memory reading the LAMMPS state back") from None
+    except Exception as exc:  # LAMMPS raises plain Exceptions
+        if "ERROR" in str(exc):
+            raise lammps_error(exc) from None
+        raise
     finally:
         system.close()
 
