@@ -407,3 +407,19 @@ def test_the_console_script_refuses_every_damaged_file_with_one_line(tmp_path: P
         lines = proc.stderr.splitlines()
         assert len(lines) == 1 and lines[0].startswith("granstress: error: "), proc.stderr
         assert words in lines[0], (path.name, lines[0])
+
+
+def test_a_table_needs_more_memory_per_byte_than_a_dump(tmp_path: Path, monkeypatch) -> None:
+    """The memory estimate of reading uses each reader's own factor (tokens per row)."""
+    rows = "\n".join(f"{i} {j} {m} 0.5005" for i, j, m in CELLS) + "\n"
+    table = write(tmp_path, "t.txt", rows)
+    dump = write(tmp_path, "t.dump", dump_text())
+    # a memory limit (90% of it usable) above 6 times the dump's size but below 16
+    # times the table's: the dump is read, the table refused with its estimate
+    low = 6 * dump.stat().st_size / 0.9
+    high = 16 * table.stat().st_size / 0.9
+    assert low < high
+    monkeypatch.setenv("GRANSTRESS_MEMORY_LIMIT", str(int((low + high) / 2)))
+    assert load_packing(dump).positions.shape == (64, 3)
+    with pytest.raises(InputError, match="reading .* of text needs about"):
+        load_packing(table, box=[4, 4, 4])

@@ -176,12 +176,12 @@ def _limit_error(limit: int, compressed: bool) -> InputError:
     )
 
 
-def _check_memory(size: int) -> None:
+def _check_memory(size: int, factor: float) -> None:
     """Refuse a text of ``size`` bytes whose parsing cannot fit in memory."""
     check_fits(
         Estimate(
             f"reading {format_bytes(size)} of text",
-            float(TEXT_MEMORY_FACTOR * size),
+            float(factor * size),
             size / TEXT_BYTES_PER_SECOND,
         ),
         "file",
@@ -203,14 +203,25 @@ class _Prefixed:
         return self.rest.read(n)
 
 
-def read_text(path: str | os.PathLike[str]) -> str:
+def read_text(
+    path: str | os.PathLike[str], memory_factor: float = TEXT_MEMORY_FACTOR
+) -> str:
     """The text of a file, gunzipped when it is gzip-compressed, read in bounded chunks.
 
     At most :func:`input_limit` bytes of text are read (a gzip bomb, ``/dev/zero``
     or an endless pipe is refused after that many), a NUL byte ends the reading (not
     text), and a text whose parsing needs more memory than the machine has
-    (:data:`TEXT_MEMORY_FACTOR` times its size) is refused before it is parsed
+    (``memory_factor`` times its size) is refused before it is parsed
     (:func:`granstress.core.estimates.check_fits`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (plain or gzip-compressed text; a pipe or device is read as a
+        stream).
+    memory_factor : float
+        Peak bytes of the caller's parse per byte of text (default
+        :data:`TEXT_MEMORY_FACTOR`, the LAMMPS readers').
 
     Raises
     ------
@@ -235,7 +246,7 @@ def read_text(path: str | os.PathLike[str]) -> str:
         if not compressed and stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
             if size > limit:
                 raise _limit_error(limit, False)
-            _check_memory(size)
+            _check_memory(size, memory_factor)
         buf = bytearray()
         checked = 0
 
@@ -250,7 +261,7 @@ def read_text(path: str | os.PathLike[str]) -> str:
             if len(buf) > limit:
                 raise _limit_error(limit, compressed)
             if len(buf) >= 2 * max(checked, _CHUNK):
-                _check_memory(len(buf))  # a stream of unknown size: checked as it grows
+                _check_memory(len(buf), memory_factor)  # unknown size: checked as it grows
                 checked = len(buf)
 
         try:
@@ -266,7 +277,7 @@ def read_text(path: str | os.PathLike[str]) -> str:
                 raise InputError("file", f"broken gzip data ({exc})") from None
             raise InputError("file", f"cannot read {str(p)!r}: {exc}") from None
     if checked != len(buf):
-        _check_memory(len(buf))
+        _check_memory(len(buf), memory_factor)
     try:
         return buf.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

@@ -22,6 +22,10 @@ __all__ = ["box_lattice", "read_table"]
 
 _NAMES = {"x", "y", "z", "radius", "diameter", "id"}
 
+#: Peak memory of :func:`read_table` per byte of text (a list of tokens per row): 12
+#: traced by ``tracemalloc`` on a table of 2 x 10^5 spheres; 16 leaves a margin.
+TABLE_MEMORY_FACTOR = 16
+
 
 def box_lattice(box: Sequence[float], dimension: int) -> np.ndarray:
     """Cell vectors from ``d`` lengths or ``d * d`` numbers (rows).
@@ -75,7 +79,7 @@ def read_table(
     """
     if box is None:
         raise InputError("box", "a table needs the box (--box Lx Ly [Lz], or the cell vectors)")
-    lines = read_text(path).splitlines()
+    lines = read_text(path, TABLE_MEMORY_FACTOR).splitlines()
     rows: list[tuple[int, list[str]]] = []
     names = None
     for k, line in enumerate(lines):
