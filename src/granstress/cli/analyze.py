@@ -41,7 +41,7 @@ from rich.console import Console, RenderableType
 from rich.table import Table
 from rich.text import Text
 
-from granstress.cli.common import Outputs, check_plot_path, emit
+from granstress.cli.common import Outputs, check_plot_path, emit, parse_float, parse_int
 from granstress.core.errors import AnalysisError, GranstressError, InputError
 from granstress.core.linalg import RANK_RTOL, SPARSE_ANALYSIS_LIMIT, RankDecision
 from granstress.core.serialize import dumps
@@ -58,26 +58,16 @@ _AXES = "xyz"
 
 
 # ---------------------------------------------------------------------- parser
-def _rtol(text: str) -> float:
-    """argparse type of ``--rtol``: a number in (0, 1)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (0.0 < value < 1.0):  # also rejects nan
-        raise argparse.ArgumentTypeError(f"must be positive and below 1, got {text!r}")
-    return value
-
-
-def _grid(text: str) -> int:
-    """argparse type of ``--bloch-scan``: an integer from 1 to ``MAX_GRID``."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if not 1 <= value <= MAX_GRID:
-        raise argparse.ArgumentTypeError(f"must be from 1 to {MAX_GRID}, got {text!r}")
-    return value
+def _options(args: argparse.Namespace) -> tuple[float, int | None]:
+    """``--rtol`` (a number in (0, 1)) and ``--bloch-scan`` (an integer from 1 to
+    ``MAX_GRID``), parsed in the one style of :mod:`granstress.cli.common`."""
+    rtol = parse_float(args.rtol, "--rtol", positive=True)
+    if not rtol < 1.0:
+        raise InputError("--rtol", f"must be below 1, got {args.rtol}")
+    grid = getattr(args, "bloch_scan", None)
+    if grid is not None:
+        grid = parse_int(grid, "--bloch-scan", low=1, high=MAX_GRID)
+    return rtol, grid
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -108,7 +98,6 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the machine-readable report (JSON)")
     p.add_argument(
         "--rtol",
-        type=_rtol,
         default=RANK_RTOL,
         metavar="X",
         help=f"relative tolerance of every rank decision, 0 < X < 1 (default {RANK_RTOL:g})",
@@ -122,7 +111,6 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--bloch-scan",
-        type=_grid,
         default=None,
         metavar="N",
         help="smallest singular value of E(k) on an N^d Brillouin-zone grid and the "
@@ -163,9 +151,9 @@ def run(args: argparse.Namespace) -> int:
     int
         0 on success (errors are raised as GranstressError).
     """
+    rtol, grid = _options(args)
     array = load_array(args.file)
     normalise(array)  # refuses a geometry float64 cannot resolve (a 1e308 contact point)
-    grid = getattr(args, "bloch_scan", None)
     plot_to = getattr(args, "bloch_plot", None)
     if plot_to is not None and grid is None:
         raise InputError("--bloch-plot", "needs --bloch-scan N")
@@ -176,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
     with progress_reporter(array, enabled=show) as progress:
         an = _guarded(
             "analysis",
-            lambda: analyze(array, rtol=args.rtol, solver=args.solver, progress=progress),
+            lambda: analyze(array, rtol=rtol, solver=args.solver, progress=progress),
         )
         _guarded("closed-form check", lambda: an.closed_form)
     _guarded("measured forces", lambda: an.measured_forces)
