@@ -293,7 +293,7 @@ def jam(
     coarse_ftol : float
         FIRE tolerance of the minimisations before the pressure is first reached.
     ranks : int
-        MPI ranks of the LAMMPS engine (``engine="lammps"`` only).
+        MPI ranks of the LAMMPS engine; only 1 is implemented.
 
     Returns
     -------

@@ -468,7 +468,7 @@ def jam_lammps(
         Initial state (by default :func:`jamming.initial_state` of ``seed``, the
         numpy engine's).
     ranks : int
-        MPI ranks (1: LAMMPS in this process).
+        MPI ranks; only 1 (LAMMPS in this process) is implemented.
     settings : LammpsSettings, optional
         Minimiser styles and time step (default :class:`LammpsSettings`).
 
@@ -490,7 +490,9 @@ def jam_lammps(
     if not (math.isfinite(friction) and friction >= 0):
         raise InputError("friction", f"must be a non-negative number, got {friction}")
     if ranks != 1:
-        raise InputError("ranks", "several MPI ranks run through mpiexec (docs/jamming.md)")
+        raise InputError(
+            "ranks", f"must be 1, got {ranks}: the engine runs LAMMPS in this process only"
+        )
     if start is None:
         radii, x, L = J.initial_state(dimension, int(grains), pressure, law, polydispersity, seed)
     else:
