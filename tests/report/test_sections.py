@@ -21,6 +21,7 @@ KEYS = [
     "mohr",
     "disorder",
     "forcelaws",
+    "elastic",
 ]
 
 

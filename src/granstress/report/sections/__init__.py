@@ -15,6 +15,7 @@ from granstress.report.sections import (
     counting,
     cubic,
     disorder,
+    elastic,
     fcc,
     forcelaws,
     friction,
@@ -85,6 +86,7 @@ SECTIONS: tuple[SectionSpec, ...] = (
         forcelaws.PAPER,
         forcelaws.compute,
     ),
+    SectionSpec("elastic", "Compliant grains: moduli, force law", elastic.PAPER, elastic.compute),
 )
 
 __all__ = ["SECTIONS"]
