@@ -28,7 +28,12 @@ from granstress.model.packings.importing import (
     search_estimate,
 )
 from granstress.model.packings.lammps import MAX_IMAGE
-from granstress.model.packings.raw import INPUT_LIMIT_VARIABLE, RawPacking, read_text
+from granstress.model.packings.raw import (
+    INPUT_LIMIT_VARIABLE,
+    READ_CHUNK,
+    RawPacking,
+    read_text,
+)
 
 CELLS = list(itertools.product(range(4), repeat=3))
 
@@ -416,8 +421,8 @@ def test_a_table_needs_more_memory_per_byte_than_a_dump(tmp_path: Path, monkeypa
     dump = write(tmp_path, "t.dump", dump_text())
     # a memory limit (90% of it usable) above 6 times the dump's size but below 16
     # times the table's: the dump is read, the table refused with its estimate
-    low = 6 * dump.stat().st_size / 0.9
-    high = 16 * table.stat().st_size / 0.9
+    low = (6 * dump.stat().st_size + 2 * READ_CHUNK) / 0.9
+    high = (16 * table.stat().st_size + 2 * READ_CHUNK) / 0.9
     assert low < high
     monkeypatch.setenv("GRANSTRESS_MEMORY_LIMIT", str(int((low + high) / 2)))
     assert load_packing(dump).positions.shape == (64, 3)

@@ -24,6 +24,7 @@ from granstress.core.estimates import Estimate, check_fits, format_bytes
 __all__ = [
     "INPUT_LIMIT",
     "INPUT_LIMIT_VARIABLE",
+    "READ_CHUNK",
     "TEXT_MEMORY_FACTOR",
     "RawPacking",
     "input_limit",
@@ -51,7 +52,8 @@ TEXT_MEMORY_FACTOR = 6
 #: upper bound of the time).
 TEXT_BYTES_PER_SECOND = 2e6
 
-_CHUNK = 16 * 2**20
+#: Bytes read at a time (a buffer of this size is allocated for every read).
+READ_CHUNK = 4 * 2**20
 _UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
 
 #: Relative tolerance (in units of the box size) under which all z coordinates
@@ -181,7 +183,7 @@ def _check_memory(size: int, factor: float) -> None:
     check_fits(
         Estimate(
             f"reading {format_bytes(size)} of text",
-            float(factor * size),
+            float(factor * size + 2 * READ_CHUNK),
             size / TEXT_BYTES_PER_SECOND,
         ),
         "file",
@@ -211,7 +213,8 @@ def read_text(
     At most :func:`input_limit` bytes of text are read (a gzip bomb, ``/dev/zero``
     or an endless pipe is refused after that many), a NUL byte ends the reading (not
     text), and a text whose parsing needs more memory than the machine has
-    (``memory_factor`` times its size) is refused before it is parsed
+    (``memory_factor`` times its size, plus two read buffers of :data:`READ_CHUNK`)
+    is refused before it is parsed
     (:func:`granstress.core.estimates.check_fits`).
 
     Parameters
@@ -260,7 +263,7 @@ def read_text(
             buf.extend(chunk)
             if len(buf) > limit:
                 raise _limit_error(limit, compressed)
-            if len(buf) >= 2 * max(checked, _CHUNK):
+            if len(buf) >= 2 * max(checked, READ_CHUNK):
                 _check_memory(len(buf), memory_factor)  # unknown size: checked as it grows
                 checked = len(buf)
 
@@ -270,7 +273,7 @@ def read_text(
             else:
                 stream = fh
                 take(head)
-            while chunk := stream.read(min(_CHUNK, limit + 1 - len(buf))):
+            while chunk := stream.read(min(READ_CHUNK, limit + 1 - len(buf))):
                 take(chunk)
         except (OSError, EOFError, zlib.error) as exc:
             if compressed:
