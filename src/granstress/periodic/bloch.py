@@ -440,6 +440,8 @@ def _canonical(j: np.ndarray, N: int) -> np.ndarray:
 #: 0.5 to 2 times the estimate (64 disks, 16^2 grid: 5.0 s against 2.5 s; 252 disks,
 #: 4^2: 1.3 s against 1.5 s; 1020 disks, 2^2: 1.8 s against 2.7 s).
 _DENSE_FLOPS = 2e9
+#: Fixed cost of a point (building E(k), the loop): 2-3 ms measured on a one-grain cell.
+_POINT_SECONDS = 3e-3
 _SPARSE_SECONDS = 0.03
 _SPARSE_ENTRY_SECONDS = 4e-6
 
@@ -484,7 +486,7 @@ def bloch_scan_estimate(
     dense = solver == "dense" or (solver == "auto" and n <= DENSE_LIMIT)
     if dense or m <= n_values + d + 2:
         per_bytes = 3.0 * 16.0 * m * n
-        per_seconds = 16.0 * m * n * min(m, n) / _DENSE_FLOPS + 1e-4
+        per_seconds = 16.0 * m * n * min(m, n) / _DENSE_FLOPS + _POINT_SECONDS
         how = f"dense SVDs of {m} x {n}"
     else:
         E0 = EquilibriumOperator(array).matrix(None, sparse=True)
