@@ -97,3 +97,12 @@ def test_modes_and_elastic_refuse_a_number_the_same_way():
         gs.modes(42, (1, 0))
     with pytest.raises(gs.InputError, match="^array: .*got int$"):
         gs.elastic(42)
+
+
+def test_the_bloch_scan_takes_the_same_inputs():
+    res = gs.import_packing(DATA / "jammed-disks.dump", contacts=DATA / "jammed-disks.contacts")
+    from_result = gs.bloch_scan(res, 2)
+    from_array = gs.bloch_scan(res.array, 2)
+    assert from_result.to_dict() == from_array.to_dict()
+    with pytest.raises(gs.InputError, match="^array: .*got int$"):
+        gs.bloch_scan(42, 2)

@@ -59,6 +59,7 @@ import scipy.sparse as sp
 from granstress.core.errors import AnalysisError, InputError
 from granstress.core.estimates import Estimate, check_fits
 from granstress.model.array import PeriodicArray
+from granstress.model.inputs import as_array
 from granstress.periodic.equilibrium import DENSE_LIMIT, EquilibriumOperator
 
 __all__ = [
@@ -549,8 +550,8 @@ def bloch_scan(
 
     Parameters
     ----------
-    array : PeriodicArray
-        The array.
+    array : PeriodicArray, import or jam result, or path
+        The array (anything :func:`~granstress.model.inputs.as_array` accepts).
     N : int
         Grid points per reciprocal direction (1 <= N <= ``MAX_GRID``); k = 0 is always
         on the grid.
@@ -586,6 +587,7 @@ def bloch_scan(
         raise InputError("solver", f"must be auto, dense or sparse, got {solver!r}")
     n_values = max(int(n_values), 1)
     N = int(N)
+    array = as_array(array)
     check_bloch_scan(array, N, solver, n_values)
     a = array
     d = a.dimension
