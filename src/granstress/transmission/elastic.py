@@ -542,7 +542,7 @@ def crossover_length(
     widths=None,
     loads: int = 4,
     seed: int = 0,
-    prestress: bool = True,
+    prestress: bool = False,
     system: ElasticSystem | None = None,
 ) -> CrossoverLength:
     """Estimate l* of a packing from point loads on a few grains.
@@ -559,7 +559,11 @@ def crossover_length(
     seed : int
         Seed of the choice of grains.
     prestress : bool
-        Include the prestress term.
+        Include the prestress term (default False). The coarse-grained stress
+        increment ``-sym(l dF^T)`` and the energy-based tensor ``C`` differ at the level
+        of the prestress, which near jamming shifts ``G`` by several times ``p``, a
+        large fraction of ``G`` itself: with the prestress the deviation measured
+        includes that mismatch, not only the disorder.
     system : ElasticSystem, optional
         Reused system.
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from granstress.core.errors import AnalysisError
 from granstress.core.linalg import subspaces
 from granstress.model.compliance import Interaction, with_interaction
 from granstress.model.packings.jamming import jam
@@ -145,7 +146,10 @@ def law_sensitivity_rows(arrays: dict, st: Settings) -> list[dict]:
     rows = []
     rng = st.rng(15)
     for (law, p, seed), arr in arrays.items():
-        own = elastic_response(arr, 0, [0.0, -1.0], prestress=False)
+        try:
+            own = elastic_response(arr, 0, [0.0, -1.0], prestress=False)
+        except AnalysisError:  # zero modes without the prestress: no response
+            continue
         k = arr.stiffness[:, 0] * 10.0 ** rng.uniform(-0.5, 0.5, arr.n_contacts)
         scattered = type(arr)(
             arr.lattice, arr.names, arr.centers, arr.between, arr.offsets, arr.points,
@@ -214,6 +218,12 @@ def compute(sec: Section, st: Settings) -> None:
         "fits use the moduli without the prestress term."
     )
     sens = law_sensitivity_rows(arrays, st)
+    skipped = len(arrays) - len(sens)
+    if skipped:
+        sec.notes.append(
+            f"{skipped} of {len(arrays)} packings have zero modes without the prestress "
+            "term (not rigid): they are left out of the force-law comparison."
+        )
     sec.tables.append(
         Table(
             "Point-load response (unit force on grain 0) with the packing's stiffnesses and "
