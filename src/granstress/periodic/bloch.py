@@ -443,6 +443,8 @@ def _canonical(j: np.ndarray, N: int) -> np.ndarray:
 _DENSE_FLOPS = 2e9
 #: Fixed cost of a point (building E(k), the loop): 2-3 ms measured on a one-grain cell.
 _POINT_SECONDS = 3e-3
+#: Fixed memory of a scan (its Python objects; 0.1 to 0.2 MiB traced for one-grain cells).
+_SCAN_BYTES = 2.0**19
 _SPARSE_SECONDS = 0.03
 _SPARSE_ENTRY_SECONDS = 4e-6
 
@@ -500,7 +502,7 @@ def bloch_scan_estimate(
         how = f"sparse LUs of {m} x {m} (about {lu:.3g} entries)"
     results = float(N) ** d * (n_values + 2 * d) * 8.0 * 2
     what = f"a Bloch scan of {P} wavevectors ({N}^{d} grid, {how})"
-    return Estimate(what, per_bytes + results, (P + 1) * per_seconds)
+    return Estimate(what, per_bytes + results + _SCAN_BYTES, (P + 1) * per_seconds)
 
 
 def check_bloch_scan(
