@@ -55,8 +55,13 @@ from granstress.model.packings.pressuresearch import SearchBounds
 MISSING = "the LAMMPS engine needs the lammps package: install granstress[lammps]"
 
 #: Frictional relaxation stops when the largest net force on a backbone grain is below
-#: this fraction of the mean contact force (ten times more before the last relaxation).
-FRICTION_FTOL = 1e-3
+#: this fraction of the mean contact force (damped dynamics converge linearly: 64 disks
+#: at MU = 0.5 reached 1.3e-4, 3.8e-7 and 1.3e-9 in 20,000, 34,000 and 58,000 steps for
+#: the goals 1e-3, 1e-5 and 1e-8) ...
+FRICTION_FTOL = 1e-8
+
+#: ... and the relaxations of the search before the last one stop at this.
+FRICTION_COARSE_FTOL = 1e-2
 
 #: Steps per block of damped dynamics between convergence checks, and most blocks.
 FRICTION_BLOCK = 2000
@@ -405,7 +410,7 @@ class LammpsSystem:
         return int(self.lmp.get_thermo("step")) - first, res
 
     def _relax(self, polish: bool) -> tuple[int, float]:
-        tol = FRICTION_FTOL if polish else 10 * FRICTION_FTOL
+        tol = FRICTION_FTOL if polish else FRICTION_COARSE_FTOL
         steps = 0
         res = float("inf")
         for _ in range(FRICTION_BLOCKS):
