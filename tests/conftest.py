@@ -24,15 +24,36 @@ settings.load_profile("granstress")
 #: test is in the slow tier (the report computes every section, about half a minute).
 _REPORT_FIXTURES = frozenset({"quick_report", "quick_section", "section_alone"})
 
-#: Slow tests (measured above about 5 s on two cores) in files under restructuring now,
-#: marked here by node id until their files carry the marker themselves.
+#: Slow tests (the longest of the fast tier, measured with ``--durations``) in files being
+#: restructured now, marked here by node id until their files carry the marker themselves.
 _SLOW_ELSEWHERE = (
+    "tests/cli/test_cli_analyze.py::test_bloch_scan_square_lattice",
+    "tests/cli/test_cli_analyze.py::test_subprocess_good_and_bad",
+    "tests/cli/test_cli_ensemble.py::test_resume_after_sigkill_stores_what_a_clean_run",
+    "tests/cli/test_cli_ensemble.py::test_status_rows_export_and_summary",
+    "tests/cli/test_cli_import.py::test_jammed_backbone_analysis_counts",
+    "tests/cli/test_cli_jam.py::test_console_script_plain_progress",
+    "tests/cli/test_cli_modes.py::test_stable_and_unstable_cuts",
+    "tests/cli/test_hardening_outputs.py::test_a_lone_surrogate_in_the_description_prints",
+    "tests/cli/test_hardening_outputs.py::test_closed_stdout_is_one_line_exit_1_and_leaves",
+    "tests/cli/test_hardening_outputs.py::test_full_stdout_is_one_line_exit_1_and_leaves",
     "tests/cli/test_hardening_reproduce.py::test_a_signal_during_the_report_removes",
     "tests/cli/test_hardening_reproduce.py::test_a_signal_keeps_a_previous_report",
     "tests/cli/test_hardening_reproduce.py::test_sigint_during_start_up_is_one_line",
     "tests/cli/test_hardening_reproduce.py::test_sigint_during_the_heavy_imports",
+    "tests/cli/test_hardening_streams.py::test_a_fifo_or_a_folder_is_refused",
+    "tests/cli/test_hardening_streams.py::test_a_read_only_output_is_refused_and_kept",
+    "tests/cli/test_hardening_streams.py::test_a_signal_during_shutdown_exits_with_its_code",
+    "tests/cli/test_hardening_streams.py::test_a_signal_just_after_the_output_is_one_line",
+    "tests/cli/test_hardening_streams.py::test_dev_null_and_dev_stdout_are_written_straight",
+    "tests/cli/test_hardening_streams.py::test_import_refuses_to_write_over_its_input",
+    "tests/ensembles/test_ensemble_runner.py::test_one_and_two_workers_store_the_same_rows",
     "tests/model/packings/test_jamming.py::test_excess_contacts_grow_with_pressure",
     "tests/model/packings/test_lammps_engine.py::test_lammps_and_numpy_agree_statistically",
+    "tests/periodic/test_bloch.py::test_isostatic_packing_is_floppy_as_a_tiling_at_first",
+    "tests/periodic/test_bloch.py::test_sparse_path_agrees_with_dense_svd",
+    "tests/periodic/test_large_cells.py::test_delaunay_sphere_network_counts[3-40]",
+    "tests/transmission/test_elastic_response.py::test_ordered_spring_lattice_follows_the",
 )
 
 

@@ -214,7 +214,8 @@ def test_spec_honeycomb_has_zero_displacement():
 @pytest.mark.parametrize("seed", range(5))
 def test_honeycomb_and_diamond_classes(seed):
     rng = np.random.default_rng(100 + seed)
-    assert analyze(G.honeycomb(seed=seed)).class_ == "DL"
+    plain = analyze(G.honeycomb(seed=seed))
+    assert plain.class_ == "DL"
     assert analyze(G.honeycomb(c=rng.uniform(-0.1, 0.1, 2), seed=seed)).class_ == "GL"
     assert analyze(G.diamond(seed=seed)).class_ == "DL"
     mixed = analyze(G.diamond(c=rng.uniform(-0.1, 0.1, 3), seed=seed))
@@ -222,7 +223,7 @@ def test_honeycomb_and_diamond_classes(seed):
     assert mixed.stress_dimension == 4
     assert len(mixed.constitutive_equations) == 2
     assert len(mixed.differential_equations) == 1  # 2 + 1 = (d^2 - d)/2
-    for an in (analyze(G.honeycomb(seed=seed)), mixed):
+    for an in (plain, mixed):
         assert supports_compression(an)
 
 

@@ -377,6 +377,7 @@ def test_input_errors():
 
 
 # ------------------------------------------------------------------ 3D
+@pytest.mark.slow
 def test_3d_cubic_vertical_load_goes_straight_down():
     an = analyze(spheres(np.eye(3)))
     R = surface_response_3d(an, np.eye(3)[:2], depth=2.0, grid=(32, 4.0), width=0.3)
@@ -386,6 +387,7 @@ def test_3d_cubic_vertical_load_goes_straight_down():
     assert R.pressure.max() == pytest.approx(1 / (2 * np.pi * 0.3**2), rel=1e-3)
 
 
+@pytest.mark.slow
 def test_3d_sheared_cubic_three_rays_by_force_balance():
     lat = np.array([[1.0, 0.0, 0.0], [0.3, 1.0, 0.0], [0.2, 0.1, 1.0]])
     an = analyze(spheres(lat))
