@@ -27,6 +27,7 @@ SECTION_KEYS = [
     "mohr",
     "disorder",
     "forcelaws",
+    "elastic",
 ]
 
 
