@@ -76,3 +76,16 @@ def match_rays(measured: list[Ray], expected: list[np.ndarray], tol_deg: float) 
     for e in expected:
         best = min(angle_between(r.direction, e) for r in measured)
         assert best < tol_deg, (best, measured, e)
+
+
+def triangle_array(flip: bool) -> PeriodicArray:
+    """The reference triangular array (normals rotated from the bonds), or the same
+    with every normal reversed: each compressive contact force becomes tensile and each
+    tensile one compressive."""
+    a = triangular()
+    if not flip:
+        return a
+    return PeriodicArray(
+        lattice=a.lattice, names=a.names, centers=a.centers, between=a.between,
+        offsets=a.offsets, points=a.points, normals=-a.normals, friction=a.friction,
+    )  # fmt: skip

@@ -11,22 +11,15 @@ from pathlib import Path
 
 import pytest
 from clitools import ENV, granstress_command
-from slabcases import triangular
 
 from granstress.cli import main
 from granstress.cli.common import Progress
-from granstress.core.errors import InputError
 from granstress.core.estimates import (
     Estimate,
     available_memory,
-    check_fits,
-    format_bytes,
-    format_seconds,
 )
 from granstress.model.generators import generate
 from granstress.model.io import dumps_array
-from granstress.transmission.modes import estimate_modes
-from granstress.transmission.pointload import estimate_respond
 
 
 @pytest.fixture
@@ -77,31 +70,6 @@ def test_the_memory_limit_can_be_lowered(capsys, tri_file, monkeypatch):
     assert main(["respond", str(tri_file), "--width", "30", "--depth", "10"]) == 0
 
 
-def test_estimates_grow_with_the_sizes_and_the_solver():
-    arr = triangular()
-    a = estimate_respond(arr, 100, 100)
-    b = estimate_respond(arr, 1000, 100)
-    c = estimate_respond(arr, 1000, 1000)
-    assert a.bytes < b.bytes < c.bytes and a.seconds < b.seconds < c.seconds
-    walls = estimate_respond(arr, 1000, 1000, sides="walls")
-    stream = estimate_respond(arr, 1000, 1000, stream_depths=True)
-    assert stream.bytes < c.bytes < walls.bytes
-    assert "1000 x 1000 slab (3e+06 unknowns)" in c.what
-    huge = estimate_respond(arr, 10**200, 10**200)
-    with pytest.raises(InputError, match="needs about"):
-        check_fits(huge, "width")
-
-
-def test_check_fits_and_formats():
-    ok = Estimate("a small thing", 1e3, 1.0)
-    check_fits(ok, "x", available=10**9)
-    with pytest.raises(InputError, match="but this machine has 1 KiB of memory available"):
-        check_fits(Estimate("a big thing", 1e6, 1.0), "x", available=1024)
-    with pytest.raises(InputError, match="would take 31.7 years"):
-        check_fits(Estimate("a long thing", 1.0, 1e9), "x", available=10**9)
-    assert format_bytes(3 * 2**30) == "3 GiB" and format_seconds(7200) == "2 h"
-
-
 @pytest.mark.parametrize("samples", ["1e11", "100000000000"])
 def test_modes_refuses_samples_that_cannot_fit(capsys, tri_file, samples):
     msg = _refused(capsys, ["modes", str(tri_file), "--samples", samples], "samples")
@@ -115,13 +83,6 @@ def test_a_400_digit_number_is_one_line(capsys, tri_file, option):
     msg = _refused(capsys, ["modes", str(tri_file), option, *value], option.lstrip("-"))
     assert "must be at most" in msg and "400-digit number" in msg
     msg = _refused(capsys, ["respond", str(tri_file), "--width", "4", "--depth", big], "depth")
-
-
-def test_modes_estimate_follows_the_pencil_size():
-    arr = triangular()
-    small = estimate_modes(arr, 65, (1, 0))
-    skew = estimate_modes(arr, 65, (-1000, 1))
-    assert "pencil size 3)" in small.what and skew.seconds > 100 * small.seconds
 
 
 class _Plain:

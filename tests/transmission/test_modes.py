@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 from arrays import load_example
+from slabcases import triangular
 
 from granstress.core.errors import InputError
 from granstress.core.serialize import dumps
@@ -82,6 +83,8 @@ def test_bad_arguments_are_input_errors_naming_the_field():
         modes(42)
 
 
-def test_the_estimate_grows_with_the_pencil():
-    arr = generate("triangular")
-    assert estimate_modes(arr, 65).seconds < estimate_modes(arr, 65, (-1000, 1)).seconds
+def test_modes_estimate_follows_the_pencil_size():
+    arr = triangular()
+    small = estimate_modes(arr, 65, (1, 0))
+    skew = estimate_modes(arr, 65, (-1000, 1))
+    assert "pencil size 3)" in small.what and skew.seconds > 100 * small.seconds
