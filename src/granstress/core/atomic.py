@@ -45,6 +45,7 @@ from granstress.core.estimates import TEMPORARY_LOCK, register_temporary, releas
 
 __all__ = [
     "SPECIAL_ROOTS",
+    "TEMPORARY_MARK",
     "AtomicFile",
     "OutputTarget",
     "WriteError",
