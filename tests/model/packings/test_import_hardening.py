@@ -428,3 +428,12 @@ def test_a_table_needs_more_memory_per_byte_than_a_dump(tmp_path: Path, monkeypa
     assert load_packing(dump).positions.shape == (64, 3)
     with pytest.raises(InputError, match="reading .* of text needs about"):
         load_packing(table, box=[4, 4, 4])
+
+
+@pytest.mark.parametrize("bad", ["inf", "nan", "1.5"])
+def test_table_ids_must_be_finite_integers(tmp_path: Path, bad: str) -> None:
+    rows = ["id x y z radius"] + [
+        f"{bad if k == 2 else k + 1} {i} {j} {m} 0.5005" for k, (i, j, m) in enumerate(CELLS)
+    ]
+    table = write(tmp_path, "t.txt", "\n".join(rows) + "\n")
+    refused(table, "id", "integers", box=[4, 4, 4])

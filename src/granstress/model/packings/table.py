@@ -133,7 +133,7 @@ def read_table(
     radii = data[:, col["radius"]] if "radius" in col else 0.5 * data[:, col["diameter"]]
     if "id" in col:
         idv = data[:, col["id"]]
-        if not np.all(idv == np.rint(idv)):
+        if not np.all(np.isfinite(idv) & (idv == np.rint(idv))):
             raise InputError("id", "ids must be integers")
         ids = [int(v) for v in idv]
     else:
