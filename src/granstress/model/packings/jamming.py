@@ -14,8 +14,10 @@ units of the small diameter, energies in ``eps``, pressures in ``eps / d_small**
 
 Protocol (:func:`jam`): random positions at a packing fraction above jamming;
 minimise the energy with FIRE (Bitzek et al. 2006, with the corrections of
-Guénolé et al. 2020) and then with Newton steps on the sparse Hessian of the
-backbone, which bring the net force on every backbone grain down to round-off;
+Guénolé et al. 2020; compiled with numba by default, ``engine="numba"``, the same
+in numpy with ``engine="numpy"``, LAMMPS with ``engine="lammps"``) and then with
+Newton steps on the sparse Hessian of the backbone, which bring the net force on
+every backbone grain down to round-off;
 measure the pressure from the Love-Weber stress of the contact forces,
 
     sigma = (1 / V) sum_c f_c r_c n_c n_c^T,    p = tr(sigma) / d;

@@ -105,6 +105,11 @@ class SoftDisks:
     alpha : float
         Force-law exponent.
     dimension : int
+    skin : float
+        Neighbour-list skin.
+    compiled : bool
+        FIRE runs the compiled loops of :mod:`~granstress.model.packings.jamkernels`
+        (the ``numba`` engine) rather than numpy (the ``numpy`` engine).
     """
 
     radii: np.ndarray
