@@ -437,3 +437,9 @@ def test_table_ids_must_be_finite_integers(tmp_path: Path, bad: str) -> None:
     ]
     table = write(tmp_path, "t.txt", "\n".join(rows) + "\n")
     refused(table, "id", "integers", box=[4, 4, 4])
+
+
+def test_atoms_section_with_an_empty_style_comment(tmp_path: Path) -> None:
+    """``Atoms #`` (a comment with no style) is read as atom_style sphere."""
+    text = data_text().replace("Atoms # sphere", "Atoms #")
+    assert import_packing(write(tmp_path, "e.data", text)).info.contacts == 192

@@ -469,7 +469,7 @@ def read_data(path: str | os.PathLike[str]) -> RawPacking:
         parts = raw_lines[j].split("#", 1)
         if parts[0].strip() == "Atoms":
             atoms_at = j
-            style = parts[1].strip() if len(parts) > 1 else None
+            style = (parts[1].strip() or None) if len(parts) > 1 else None
             break
     if atoms_at is None:
         raise InputError("file", "no Atoms section")
