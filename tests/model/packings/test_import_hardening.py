@@ -443,3 +443,11 @@ def test_atoms_section_with_an_empty_style_comment(tmp_path: Path) -> None:
     """``Atoms #`` (a comment with no style) is read as atom_style sphere."""
     text = data_text().replace("Atoms # sphere", "Atoms #")
     assert import_packing(write(tmp_path, "e.data", text)).info.contacts == 192
+
+
+@pytest.mark.parametrize("bad", ["1e308", "1.5", "inf"])
+def test_atom_ids_must_be_exact_integers(tmp_path: Path, bad: str) -> None:
+    rows = dump_text().splitlines()[9:]
+    rows[2] = f"{bad} 1 0.5005 0 0 2"
+    message = refused(write(tmp_path, "i.dump", dump_text(64, rows)), "id", "integers")
+    assert repr(float(bad)) in message

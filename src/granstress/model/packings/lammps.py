@@ -213,8 +213,11 @@ def _arrow_floats(lines: list[str], ncol: int) -> np.ndarray | None:
 
 
 def _ids(values: np.ndarray, where: str) -> list[int]:
-    if not np.all(np.isfinite(values)) or not np.all(values == np.rint(values)):
-        raise InputError(where, "ids must be integers")
+    """Atom ids as ints: integers of at most 2^53 in magnitude (read as float64 exactly)."""
+    ok = np.isfinite(values) & (values == np.rint(values)) & (np.abs(values) <= 2.0**53)
+    if not np.all(ok):
+        bad = float(values[np.flatnonzero(~ok)[0]])
+        raise InputError(where, f"ids must be integers of at most 2^53, got {bad!r}")
     return [int(v) for v in values]
 
 
