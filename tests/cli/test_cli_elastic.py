@@ -69,3 +69,12 @@ def test_floppy_and_bad_input(tmp_path: Path, capsys) -> None:
     assert rc == 2 and err.startswith("granstress: error: contacts[0].stiffness:")
     rc, out, err = run(capsys, str(tmp_path / "missing.json"))
     assert rc == 2 and "cannot read" in err
+
+
+def test_dos_option(tri: Path, capsys) -> None:
+    rc, out, _ = run(capsys, str(tri), "--dos", "--json")
+    assert rc == 0
+    dos = json.loads(out)["density_of_states"]
+    assert dos["complete"] and dos["modes"] == 2 * 16 - 2 and dos["omega_star"] > 0
+    rc, out, _ = run(capsys, str(tri), "--dos")
+    assert "omega* = " in out

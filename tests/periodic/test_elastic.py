@@ -339,3 +339,27 @@ def test_json_and_repr(packings):
 def test_basis_is_orthonormal():
     E = sym_basis(3)
     np.testing.assert_allclose(np.einsum("mij,nij->mn", E, E), np.eye(6), atol=1e-14)
+
+
+# ------------------------------------------------------------ density of states
+def test_density_of_states_dense_and_sparse(packings, monkeypatch):
+    arr = packings["harmonic"]
+    dos = el.density_of_states(arr)
+    lam = np.linalg.eigvalsh(elastic_system(arr).matrix.toarray())[2:]
+    np.testing.assert_allclose(dos.frequencies, np.sqrt(lam), rtol=1e-8, atol=1e-10)
+    assert dos.complete and dos.method == "dense"
+    assert np.sum(dos.density * np.diff(dos.edges)) == pytest.approx(1.0)
+    assert dos.edges[0] < dos.omega_star < dos.edges[-1]
+    monkeypatch.setattr(el, "DOS_DENSE_LIMIT", 0)
+    monkeypatch.setattr(el, "DOS_SPARSE_MODES", 10)
+    low = el.density_of_states(arr)
+    assert not low.complete and low.omega_star is None and len(low.frequencies) == 10
+    np.testing.assert_allclose(low.frequencies, dos.frequencies[:10], rtol=1e-7)
+
+
+def test_omega_star_of_a_crystal_is_far_above_that_of_a_jammed_packing(packings):
+    """Near jamming the excess modes reach down to omega* ~ Delta z; a crystal has a
+    Debye spectrum that rises towards its band edge."""
+    crystal = el.density_of_states(generate("disks_triangular").supercell(np.diag([8, 8])))
+    jammed = el.density_of_states(packings["harmonic"])
+    assert jammed.omega_star / jammed.edges[-1] < 0.6 * crystal.omega_star / crystal.edges[-1]

@@ -1,4 +1,4 @@
-"""``granstress elastic FILE [--json] [--no-prestress]``: the elastic tensor of a packing.
+"""``granstress elastic FILE [--json] [--no-prestress] [--dos]``: elasticity of a packing.
 
 The computation is the library's :func:`granstress.periodic.elastic.elastic`; this
 module parses the options and renders the result.
@@ -44,6 +44,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         action="store_true",
         help="drop the prestress term -(f/r)(I - nn) of every contact (keep k n n only)",
     )
+    p.add_argument(
+        "--dos",
+        action="store_true",
+        help="also the vibrational density of states and omega* (every mode up to 10^4 "
+        "unknowns, else the lowest 200)",
+    )
     p.set_defaults(func=run)
     return p
 
@@ -51,10 +57,25 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run ``granstress elastic``."""
     from granstress.core.serialize import dumps
-    from granstress.periodic.elastic import elastic
+    from granstress.periodic.elastic import density_of_states, elastic, elastic_system
 
-    result = elastic(args.file, prestress=not args.no_prestress)
-    emit(dumps(result) if args.json else _summary(result))
+    system = elastic_system(args.file, prestress=not args.no_prestress)
+    result = elastic(system.array, system=system)
+    dos = density_of_states(system.array, system=system) if args.dos else None
+    if args.json:
+        doc = result.to_dict()
+        if dos is not None:
+            doc["density_of_states"] = dos.to_dict()
+        emit(dumps(doc))
+    else:
+        text = _summary(result)
+        if dos is not None:
+            star = "n/a (lowest modes only)" if dos.omega_star is None else f"{dos.omega_star:.4g}"
+            text += (
+                f"density of states: {len(dos.frequencies)} modes ({dos.method}), "
+                f"lowest frequency {dos.frequencies[0]:.4g}, omega* = {star}\n"
+            )
+        emit(text)
     return 0
 
 

@@ -79,6 +79,9 @@ from granstress.model.inputs import ArrayLike, as_array
 
 __all__ = [
     "DENSE_MODES_LIMIT",
+    "DOS_DENSE_LIMIT",
+    "DensityOfStates",
+    "density_of_states",
     "ElasticResult",
     "ElasticSystem",
     "bulk_modulus",
@@ -93,6 +96,13 @@ DENSE_MODES_LIMIT = 1500
 
 #: Block of smallest eigenvalues computed at a time on the sparse path.
 SPARSE_MODES = 8
+
+#: Up to this many unknowns (N d) the density of states has every mode (dense);
+#: beyond, the lowest :data:`DOS_SPARSE_MODES` by shift-invert.
+DOS_DENSE_LIMIT = 10_000
+
+#: Lowest modes of the sparse density of states.
+DOS_SPARSE_MODES = 200
 
 #: Relative accuracy of the eigenvalues of the sparse path (shift-invert Lanczos).
 SPARSE_MODES_RTOL = 1e-8
@@ -568,3 +578,105 @@ def elastic(
         affine_bulk_modulus=bulk_modulus(C_aff),
         affine_shear_modulus=shear_modulus(C_aff),
     )
+
+
+@dataclass(frozen=True, eq=False)
+class DensityOfStates:
+    """Vibrational modes of a packing (unit mass per grain) and their density.
+
+    Attributes
+    ----------
+    frequencies : ndarray
+        ``omega = sqrt(lambda)`` of the stiffness matrix ``H``, ascending, the d
+        translations left out (negative eigenvalues give NaN); every mode
+        (``complete``) or the lowest ones.
+    complete : bool
+        Every mode was computed (dense).
+    method : str
+        ``dense`` or ``shift-invert``.
+    edges, density : ndarray
+        Histogram of the frequencies: ``density`` integrates to 1 over ``edges``
+        (complete), or to the fraction of the ``d (N - 1)`` modes computed.
+    omega_star : float or None
+        The lowest frequency at which the density reaches half its largest value
+        (complete spectra only): the onset of the plateau of excess modes, which
+        scales with Delta z near jamming (Silbert, Liu and Nagel, PRL 95, 098301).
+    """
+
+    frequencies: np.ndarray
+    complete: bool
+    method: str
+    edges: np.ndarray
+    density: np.ndarray
+    omega_star: float | None
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {
+            "modes": len(self.frequencies),
+            "complete": self.complete,
+            "method": self.method,
+            "omega_star": self.omega_star,
+            "edges": self.edges,
+            "density": self.density,
+            "frequencies": self.frequencies,
+        }
+
+
+def density_of_states(
+    array: ArrayLike,
+    *,
+    prestress: bool = True,
+    bins: int | None = None,
+    system: ElasticSystem | None = None,
+) -> DensityOfStates:
+    """Vibrational density of states of a packing (unit masses).
+
+    Parameters
+    ----------
+    array : PeriodicArray, import or jam result, or path
+        Frictionless spheres or disks.
+    prestress : bool
+        Include the prestress term.
+    bins : int, optional
+        Histogram bins (equal widths from 0 to the largest frequency computed); by
+        default one per 20 modes, between 5 and 50.
+    system : ElasticSystem, optional
+        Reused system.
+
+    Returns
+    -------
+    DensityOfStates
+        Every mode up to :data:`DOS_DENSE_LIMIT` unknowns, else the lowest
+        :data:`DOS_SPARSE_MODES` (by shift-invert about a small negative shift, with
+        a sparse LU of the shifted matrix).
+    """
+    from scipy.sparse.linalg import eigsh
+
+    sysm = elastic_system(array, prestress=prestress) if system is None else system
+    H = sysm.matrix
+    n, d = H.shape[0], sysm.dimension
+    total = n - d
+    if n <= DOS_DENSE_LIMIT:
+        lam = np.linalg.eigvalsh(H.toarray())
+        complete, method = True, "dense"
+    else:
+        k = min(DOS_SPARSE_MODES + d, n - 1)
+        shift = -1e-6 * sysm.scale
+        lam = eigsh(H, k=k, sigma=shift, which="LM", return_eigenvectors=False, tol=1e-8)
+        complete, method = False, "shift-invert"
+    lam = np.sort(lam)[d:]  # the translations: the d smallest
+    with np.errstate(invalid="ignore"):
+        omega = np.where(lam >= 0, np.sqrt(np.abs(lam)), np.nan)
+    good = omega[np.isfinite(omega)]
+    top = float(good.max()) if good.size else 1.0
+    if bins is None:
+        bins = int(np.clip(good.size // 20, 5, 50))
+    edges = np.linspace(0.0, top * (1 + 1e-12), bins + 1)
+    counts, _ = np.histogram(good, edges)
+    density = counts / (total * np.diff(edges))
+    star = None
+    if complete and density.max() > 0:
+        j = int(np.flatnonzero(density >= 0.5 * density.max())[0])
+        star = float(0.5 * (edges[j] + edges[j + 1]))
+    return DensityOfStates(omega, complete, method, edges, density, star)
