@@ -11,40 +11,71 @@ from granstress.report.sections import disorder
 
 def test_the_section_passes_alone(section_alone):
     sec = section_alone("disorder")
-    assert [t.key for t in sec.tables] == ["disorder", "disorder_scaling", "disorder_crossover"]
-    assert [f.name for f in sec.figures] == ["disorder-rays", "disorder-law"]
+    assert [t.key for t in sec.tables] == [
+        "disorder",
+        "disorder_scaling",
+        "disorder_angles",
+        "disorder_mechanism",
+        "disorder_crossover",
+    ]
+    assert [f.name for f in sec.figures] == [
+        "disorder-rays",
+        "disorder-law",
+        "disorder-mechanism",
+        "disorder-band",
+    ]
     assert all(f.png[:4] == b"\x89PNG" for f in sec.figures)
     assert sec.results["size"] == "quick"
     size = disorder.SIZES["quick"]
     groups = sec.results["groups"]
-    per_lattice = {"triangular": 2, "honeycomb": 2, "fcc": 3}
-    assert len(groups) == sum(
-        len(size.amplitudes) * len(size.sizes_3d if d == 3 else size.sizes_2d)
-        for d in per_lattice.values()
+    per_cell = {"triangular": 2, "honeycomb": 2, "fcc": 3}
+    assert len(groups) == size.cells * sum(
+        len(size.amplitudes_3d if d == 3 else size.amplitudes_2d)
+        * len(size.sizes_3d if d == 3 else size.sizes_2d)
+        for d in per_cell.values()
     )
-    assert {g["family"] for g in groups} == {"triangular", "honeycomb", "fcc"}
+    assert {disorder.lattice_of(g["family"]) for g in groups} == set(per_cell)
     assert all(g["realisations"] == size.realisations for g in groups)
     assert all(set(g["classes"]) == {"GL"} for g in groups)
-    # the findings are stated from the numbers, the class first
-    assert sec.notes[0].startswith("Class: ") and "stays GL" in sec.notes[0]
-    assert any(n.startswith("Spread ~ M^b") for n in sec.notes)
+    # every principal angle: 3 per fcc realisation, 1 per 2D one
+    for g in groups:
+        k = 3 if disorder.lattice_of(g["family"]) == "fcc" else 1
+        assert {len(v) for v in g["law_sines"].values()} == {k}
+    # the findings under their own heading, the class first; no difference from the paper
+    assert sec.findings[0].startswith("Class: ") and "stays GL" in sec.findings[0]
+    assert any(n.startswith("Median spread ~ M^b") for n in sec.findings)
+    assert any(n.startswith("Near-floppy band") for n in sec.findings)
+    assert sec.notes == []
+    assert {c["predictor"] for c in sec.results["correlations"]} == {
+        "e0_smallest",
+        "love_weber_rel",
+        "law_sensitivity",
+    }
 
 
 def test_the_specs_of_every_size_are_valid_and_grow():
     counts = {}
     for size in ("quick", "default", "full"):
         spec = parse_spec(disorder.spec_text(size, seed=7))
-        assert [f.name for f in spec.families] == ["triangular", "honeycomb", "fcc"]
+        cells = disorder.SIZES[size].cells
+        assert len(spec.families) == 3 * cells
+        assert [disorder.lattice_of(f.name) for f in spec.families][::cells] == [
+            "triangular",
+            "honeycomb",
+            "fcc",
+        ]
         counts[size] = sum(
             f.realisations * len(f.supercells) * len(f.amplitudes) for f in spec.families
         )
     assert counts["quick"] < counts["default"] < counts["full"]
+    # the report's default: at least 24 realisations per point, at least 4 cells per lattice
+    assert disorder.SIZES["default"].realisations >= 24 and disorder.SIZES["default"].cells >= 4
     full = parse_spec(disorder.spec_text("full"))
-    largest = max(np.prod(s) for s in full.family("honeycomb").supercells) * 2
+    largest = max(np.prod(s) for s in full.family("honeycomb-3").supercells) * 2
     assert 5e3 < largest <= 1e4  # the documented full size reaches ~10^4 grains
-    # no supercell commensurate with the K point (2D) or the X and L points (fcc)
+    # no 2D supercell commensurate with the K point
     for size in disorder.SIZES.values():
-        assert all(n % 3 for n in size.sizes_2d) and all(n % 2 for n in size.sizes_3d)
+        assert all(n % 3 for n in size.sizes_2d)
 
 
 def _group(family, amplitude, size, spread, err):
@@ -91,11 +122,11 @@ def test_the_documented_full_spec_is_the_sections():
 
 
 def test_primitive_cells_are_the_disorder_free_references():
-    prim = {p.family: p for p in disorder.primitives()}
+    prim = {p.family: p for p in disorder.primitives(1)}
     assert {p.class_ for p in prim.values()} == {"GL"}
-    assert prim["fcc"].rays_deg == () and prim["fcc"].separation_deg is None
+    assert prim["fcc-2"].rays_deg == () and prim["fcc-2"].separation_deg is None
     # the honeycomb's law has one ray along c (eq. of the friction section: c x sigma x ...)
     c = np.array(disorder.LATTICES[1][2]["c"])
     along_c = np.degrees(np.arctan2(c[1], c[0])) % 180
-    assert min(abs(a - along_c) for a in prim["honeycomb"].rays_deg) < 1e-6
-    assert 0 < prim["honeycomb"].separation_deg < prim["triangular"].separation_deg <= 90
+    assert min(abs(a - along_c) for a in prim["honeycomb-3"].rays_deg) < 1e-6
+    assert 0 < prim["honeycomb-3"].separation_deg < prim["triangular-2"].separation_deg <= 90

@@ -20,16 +20,17 @@ import argparse
 import json
 import os
 import sys
-import tempfile
+import warnings
 from pathlib import Path
 from typing import Any
 
+from granstress.core.atomic import atomic_output, atomic_path
 from granstress.core.errors import InputError
 from granstress.core.serialize import dumps
 from granstress.ensembles import realisation as R
 from granstress.ensembles.runner import run as run_ensemble
 from granstress.ensembles.spec import load_spec
-from granstress.ensembles.store import Store
+from granstress.ensembles.store import DamagedRowsWarning, Store
 from granstress.ensembles.summary import summarise
 from granstress.model.io import dumps_array
 
@@ -59,7 +60,7 @@ ROW_KEYS = (
 
 def _store(path: str) -> Store:
     st = Store(path)
-    st.stored_spec()  # a one-line error when it is not a store
+    st.stored_spec()  # a one-line error when it is not a store (or its spec is damaged)
     return st
 
 
@@ -73,20 +74,32 @@ def _positive(text: str) -> int:
     return v
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    path = Path(path)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent or ".")
-    except OSError as exc:
-        raise InputError("-o", f"cannot write {str(path)!r}: {exc.strerror}") from None
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+def _outside_store(path: str, store: str | os.PathLike[str], field: str) -> None:
+    """Refuse an output inside the store folder (it would damage the store)."""
+    where = os.path.realpath(os.path.expanduser(os.fspath(path)))
+    root = os.path.realpath(os.fspath(store))
+    if where == root or where.startswith(root.rstrip(os.sep) + os.sep):
+        raise InputError(
+            field, f"{path!r} is inside the store {os.fspath(store)!r}: write it elsewhere"
+        )
+
+
+def _rows_quietly(st: Store) -> list[dict[str, Any]]:
+    """The rows, with damaged row files reported on one line of standard error."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DamagedRowsWarning)
+        rows = st.rows()
+    for w in caught:
+        if issubclass(w.category, DamagedRowsWarning):
+            print(f"granstress: warning: {w.message}", file=sys.stderr)
+    return rows
 
 
 # ---------------------------------------------------------------------- commands
 def cmd_run(args: argparse.Namespace) -> int:
     """``ensemble run``."""
+    if not str(args.store).strip():
+        raise InputError("--store", "the folder name must not be empty")
     spec = load_spec(args.spec)
     workers = _positive(args.workers) if args.workers is not None else None
     source = Path(args.spec).read_text()
@@ -98,6 +111,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             progress=not args.no_progress,
             source=source,
+            notice=lambda text: print(f"granstress: {text}", file=sys.stderr),
         )
     except OSError as exc:
         where = exc.filename or args.store
@@ -122,25 +136,37 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_status(args: argparse.Namespace) -> int:
     """``ensemble status``."""
-    s = _store(args.store).status()
+    st = _store(args.store)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DamagedRowsWarning)
+        s = st.status()
+    for w in caught:
+        print(f"granstress: warning: {w.message}", file=sys.stderr)
     if args.json:
         sys.stdout.write(dumps(s) + "\n")
     else:
-        sys.stdout.write(f"{s['done']} of {s['total']} done, {s['failed']} failed\n")
+        damaged = f", {s['damaged']} damaged (recomputed by a run)" if s["damaged"] else ""
+        sys.stdout.write(f"{s['done']} of {s['total']} done, {s['failed']} failed{damaged}\n")
     return 0
 
 
-def row_record(row: dict[str, Any]) -> dict[str, Any]:
-    """One record of ``ensemble rows --json``: :data:`ROW_KEYS` and the parameters."""
+def row_record(row: dict[str, Any], law_sines: list[float] | None = None) -> dict[str, Any]:
+    """One record of ``ensemble rows --json``: :data:`ROW_KEYS`, the parameters, and the
+    sines of every principal angle to the group's mean law (``law_sines``, largest
+    first; null when the realisation has no law)."""
     out = {k: row.get(k) for k in ROW_KEYS}
     out["params"] = row["params"]
     out.update(row["params"])
+    out["law_sines"] = law_sines
     return out
 
 
 def cmd_rows(args: argparse.Namespace) -> int:
     """``ensemble rows``."""
-    rows = [row_record(r) for r in _store(args.store).rows()]
+    st = _store(args.store)
+    raw = _rows_quietly(st)
+    sines = summarise(raw).law_sines() if raw else {}
+    rows = [row_record(r, sines.get(r["id"])) for r in raw]
     if args.json:
         sys.stdout.write(dumps(rows) + "\n")
         return 0
@@ -154,9 +180,10 @@ def cmd_rows(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     """``ensemble export``."""
     st = _store(args.store)
+    _outside_store(args.output, st.path, "-o")
     task = R.find(st.spec(), args.id)
-    array = R.build(task)
-    _write_atomic(Path(args.output), dumps_array(array) + "\n")
+    with atomic_output(args.output, field="-o", inputs=[st.spec_file]) as fh:
+        fh.write(dumps_array(R.build(task)) + "\n")
     return 0
 
 
@@ -182,7 +209,15 @@ def _fit_line(name: str, fit: dict[str, Any]) -> str:
 
 def cmd_summary(args: argparse.Namespace) -> int:
     """``ensemble summary``."""
-    rows = _store(args.store).rows()
+    st = _store(args.store)
+    target = None
+    if args.plot is not None:
+        from granstress.cli.common import check_plot_path
+
+        if str(args.plot).strip():
+            _outside_store(args.plot, st.path, "--plot")
+        target = check_plot_path(args.plot, "--plot", inputs=[st.spec_file])
+    rows = _rows_quietly(st)
     if args.family:
         known = sorted({r["family"] for r in rows})
         unknown = [f for f in args.family if f not in known]
@@ -191,14 +226,13 @@ def cmd_summary(args: argparse.Namespace) -> int:
         rows = [r for r in rows if r["family"] in args.family]
     summary = summarise(rows)
     data = summary.to_dict()
-    if args.plot:
+    if target is not None:
         from granstress.plot.ensembles import plot
 
-        try:
-            ax = plot(data, quantity=args.quantity)
-            ax.figure.savefig(args.plot, dpi=120, bbox_inches="tight")
-        except OSError as exc:
-            raise InputError("--plot", f"cannot write {args.plot!r}: {exc.strerror}") from None
+        ax = plot(data, quantity=args.quantity)
+        fmt = Path(target).suffix.lstrip(".").lower() or None
+        with atomic_path(target, field="--plot") as tmp:
+            ax.figure.savefig(tmp, dpi=120, bbox_inches="tight", format=fmt)
     if args.json:
         sys.stdout.write(dumps(data) + "\n")
         return 0

@@ -268,3 +268,11 @@ def mechanism(an, sensitivity: bool = True) -> Mechanism:
         lw,
         sens,
     )
+
+
+#: The mechanisms in words, by their row column.
+PREDICTOR_NAMES: dict[str, str] = {
+    "e0_smallest": "smallest non-zero singular value of E(0)",
+    "love_weber_rel": "smallest relative singular value of the Love-Weber map",
+    "law_sensitivity": "the law's sensitivity to the normals",
+}

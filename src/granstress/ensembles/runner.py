@@ -6,21 +6,44 @@ already stored, submits the others to a Dask ``distributed`` cluster (a
 writes every result to the store the moment it arrives (``as_completed``), so a
 killed run loses only what was in flight and the same command finishes the rest.
 A progress bar (rich) goes to standard error.
+
+Before anything starts, every family's largest realisation is estimated
+(:func:`realisation_estimate`) and refused when it cannot fit in memory
+(:func:`granstress.core.estimates.check_fits`); the local cluster gets at most one
+worker per core and per share of the available memory (:func:`cap_workers`). A
+running scheduler is reached within :data:`CONNECT_TIMEOUT` seconds and must have
+a worker within :data:`WORKER_WAIT` seconds; when every worker is gone for that
+long in the middle of a run (killed), the run ends and reports the realisations it
+did not store as lost (the same command computes them).
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import os
+import signal
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from granstress.core.errors import GranstressError, InputError
+from granstress.core.estimates import Estimate, available_memory, check_fits, format_bytes
 from granstress.ensembles.realisation import compute, realisations, tasks
-from granstress.ensembles.spec import Spec
+from granstress.ensembles.spec import Jammed, Spec
 from granstress.ensembles.store import Store, _key
+
+#: Seconds to reach a running scheduler.
+CONNECT_TIMEOUT = 10.0
+
+#: Seconds to wait for a first worker, or without any worker in the middle of a run.
+WORKER_WAIT = 30.0
+
+#: Memory of a worker process before it computes anything (the interpreter, numpy,
+#: scipy, granstress), bytes.
+WORKER_BASE_BYTES = 250e6
 
 
 class EnsembleError(GranstressError):
@@ -75,6 +98,151 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
+def _cores() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return default_workers()
+
+
+def realisation_estimate(spec: Spec) -> list[tuple[str, Estimate]]:
+    """Memory and time of every family's largest realisation (a rough guide).
+
+    The analysis of n unknowns is dense below a few thousand (8 n^2 bytes a few
+    times over), and one sparse LU beyond, whose fill grows like log n in 2D and
+    n^(1/3) in 3D (about 2 kB per unknown and per unit of that growth).
+
+    Returns
+    -------
+    list of (field, Estimate)
+        The spec field to blame (``family[i].supercells``) and the estimate.
+    """
+    from granstress.model import generators
+    from granstress.model.io import array_from_dict
+
+    out = []
+    for i, f in enumerate(spec.families):
+        if isinstance(f, Jammed):
+            d = f.dimension
+            n_grains = float(max(f.grains))
+            n = n_grains * d
+            field = f"family[{i}].grains"
+            what = f"a jammed packing of {max(f.grains):g} grains"
+        else:
+            base = (
+                array_from_dict(spec.arrays[f.name])
+                if f.name in spec.arrays
+                else generators.generate(f.array, **dict(f.array_params))
+            )
+            d = base.dimension
+            cells = max(math.prod(c) for c in f.supercells)
+            n = float(base.n_unknowns) * cells
+            n_grains = float(base.n_grains) * cells
+            field = f"family[{i}].supercells"
+            what = f"a supercell of {n_grains:.3g} grains ({n:.3g} unknowns)"
+        if n <= 2000:
+            nbytes = 6 * 8.0 * n * n
+            seconds = 1e-9 * n**3
+        else:
+            growth = math.log2(n) if d == 2 else n ** (1.0 / 3.0)
+            nbytes = 2000.0 * n * growth + 200.0 * n_grains
+            seconds = 2e-6 * n * growth**2
+        out.append((field, Estimate(what, nbytes, seconds)))
+    return out
+
+
+def check_resources(spec: Spec, workers: int = 1, available: int | None = None) -> float:
+    """Refuse a spec whose largest realisation cannot fit; the largest estimate (bytes).
+
+    Raises
+    ------
+    InputError
+        Naming the family's field, with the estimate and the available memory.
+    """
+    avail = available_memory() if available is None else available
+    largest = 0.0
+    for field, est in realisation_estimate(spec):
+        check_fits(
+            Estimate(est.what, est.bytes + WORKER_BASE_BYTES, est.seconds),
+            field,
+            hint="use smaller cells or fewer grains",
+            available=avail,
+        )
+        largest = max(largest, est.bytes)
+    return largest
+
+
+def cap_workers(requested: int, per_worker: float, available: int | None = None) -> tuple[int, str]:
+    """The workers a local cluster can have: at most one per core and per share of
+    the available memory.
+
+    Returns
+    -------
+    int
+        The count.
+    str
+        Why it is smaller than ``requested`` (empty when it is not).
+    """
+    avail = available_memory() if available is None else available
+    cores = _cores()
+    by_memory = (
+        max(1, int(avail // (per_worker + WORKER_BASE_BYTES))) if avail else requested
+    )
+    n = max(1, min(requested, cores, by_memory))
+    if n >= requested:
+        return requested, ""
+    why = (
+        f"--workers {requested} capped to {n}: this machine has {cores} core(s) and "
+        f"{format_bytes(avail) if avail else 'unknown'} of memory available "
+        f"(about {format_bytes(per_worker + WORKER_BASE_BYTES)} per worker)"
+    )
+    return n, why
+
+
+def _connect(scheduler: str):
+    """A client of the running scheduler at ``scheduler`` with at least one worker."""
+    import dask
+    from distributed import Client
+
+    timeout = f"{CONNECT_TIMEOUT:g}s"
+    try:
+        with dask.config.set({"distributed.comm.timeouts.connect": timeout}):
+            client = Client(scheduler, timeout=timeout)
+    except Exception as exc:  # noqa: BLE001 - any failure to connect is one line
+        why = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise EnsembleError(
+            f"--scheduler: cannot reach a Dask scheduler at {scheduler!r} within "
+            f"{CONNECT_TIMEOUT:g} s ({why})"
+        ) from None
+    try:
+        client.wait_for_workers(1, timeout=WORKER_WAIT)
+    except Exception:  # noqa: BLE001 - TimeoutError, or the scheduler went away
+        _quiet_close(client)
+        raise EnsembleError(
+            f"--scheduler: the scheduler at {scheduler!r} has no worker after "
+            f"{WORKER_WAIT:g} s (start some with: dask worker {scheduler})"
+        ) from None
+    return client
+
+
+def _quiet_close(*things) -> None:
+    """Close clients and clusters with SIGINT held back, without tracebacks."""
+    blocked = hasattr(signal, "pthread_sigmask")
+    if blocked:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        for t in things:
+            if t is None:
+                continue
+            try:
+                t.close()
+            except BaseException:  # noqa: BLE001 - closing after an interrupt
+                pass
+    finally:
+        if blocked:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 class _Bar:
     """A rich progress bar on standard error (or nothing)."""
 
@@ -121,6 +289,7 @@ def run(
     scheduler: str | None = None,
     progress: bool = True,
     source: str | None = None,
+    notice: Callable[[str], None] | None = None,
 ) -> RunResult:
     """Compute every realisation of ``spec`` not yet in ``store``.
 
@@ -131,8 +300,8 @@ def run(
     store : str, path or Store
         The store folder (created if needed).
     workers : int, optional
-        Worker processes of the local cluster (default :func:`default_workers`);
-        not allowed with ``scheduler``.
+        Worker processes of the local cluster (default :func:`default_workers`;
+        capped by :func:`cap_workers`); not allowed with ``scheduler``.
     scheduler : str, optional
         Address of a running Dask scheduler (``tcp://host:8786``) to run on instead
         of a local cluster.
@@ -140,6 +309,8 @@ def run(
         Show a progress bar on standard error.
     source : str, optional
         The spec's text, kept with a new store.
+    notice : callable, optional
+        Called with a sentence when the run changes what was asked (workers capped).
 
     Returns
     -------
@@ -148,17 +319,21 @@ def run(
     Raises
     ------
     InputError
-        A bad worker count, or a store of a different spec.
+        A bad worker count, a store of a different spec, or a realisation that cannot
+        fit in memory.
     EnsembleError
-        When the cluster cannot be reached.
+        When the cluster cannot be reached or has no worker.
     """
     t0 = time.perf_counter()
     if workers is not None and scheduler is not None:
         raise InputError("--workers", "not with --scheduler (the cluster has its workers)")
     if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
         raise InputError("--workers", f"must be a positive integer, got {workers!r}")
+    if scheduler is not None and not str(scheduler).strip():
+        raise InputError("--scheduler", "the address must not be empty")
     st = store if isinstance(store, Store) else Store(store)
     everything = realisations(spec)
+    largest = check_resources(spec)
     st.open(spec, len(everything), source)
     st._clean()
     done = st.done_ids()
@@ -167,32 +342,29 @@ def run(
     if not todo:
         return RunResult(len(everything), skipped, 0, 0, 0, 0, time.perf_counter() - t0)
 
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import LocalCluster, wait
 
-    cluster = None
-    try:
-        if scheduler is None:
-            n = int(workers) if workers is not None else default_workers()
-            cluster = LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                # no dashboard; the scheduler's small HTTP server on a free port
-                scheduler_kwargs={"dashboard_address": ":0"},
-                silence_logs=logging.CRITICAL,
-            )
-            client = Client(cluster)
-        else:
-            try:
-                client = Client(scheduler, timeout="10s")
-            except (OSError, TimeoutError) as exc:
-                raise EnsembleError(
-                    f"--scheduler: cannot reach a Dask scheduler at {scheduler!r} "
-                    f"({' '.join(str(exc).split())[:200]})"
-                ) from None
-    except ValueError as exc:
-        raise InputError("--scheduler", " ".join(str(exc).split())) from None
+    cluster = client = None
+    n = 0
+    if scheduler is None:
+        n = int(workers) if workers is not None else default_workers()
+        n, why = cap_workers(n, largest)
+        if why and notice is not None:
+            notice(why)
+        from distributed import Client
+
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            # no dashboard; the scheduler's small HTTP server on a free port
+            scheduler_kwargs={"dashboard_address": ":0"},
+            silence_logs=logging.CRITICAL,
+        )
+        client = Client(cluster)
+    else:
+        client = _connect(scheduler)
     computed = failed = lost = 0
     bar = _Bar(progress, len(everything), skipped, f"ensemble {st.path.name}")
     try:
@@ -200,24 +372,40 @@ def run(
         digest = spec.digest()[:12]
         work = tasks(spec, todo)
         keys = [f"granstress-{digest}-{_key(t.realisation.id)}" for t in work]
-        futures = client.map(compute, work, key=keys, pure=False)
-        for fut in as_completed(futures):
+        pending = set(client.map(compute, work, key=keys, pure=False))
+        alone_since: float | None = None
+        while pending:
             try:
-                row = fut.result()
-            except Exception:  # noqa: BLE001 - a dead worker: retried by a rerun
-                lost += 1
+                finished, pending = wait(pending, timeout=2.0, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                finished = set()
+            for fut in finished:
+                try:
+                    row = fut.result()
+                except Exception:  # noqa: BLE001 - a dead worker: retried by a rerun
+                    lost += 1
+                    continue
+                finally:
+                    fut.release()
+                st.write(row)
+                computed += 1
+                failed += row.get("error") is not None
+                bar.advance(failed)
+            if not pending or finished:
+                alone_since = None
                 continue
-            finally:
-                fut.release()
-            st.write(row)
-            computed += 1
-            failed += row.get("error") is not None
-            bar.advance(failed)
+            if client.scheduler_info().get("workers"):
+                alone_since = None
+            elif alone_since is None:
+                alone_since = time.monotonic()
+            elif time.monotonic() - alone_since > WORKER_WAIT:
+                lost += len(pending)  # every worker gone: what is left is reported lost
+                for fut in pending:
+                    fut.release()
+                pending = set()
     finally:
         bar.close()
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        _quiet_close(client, cluster)
     return RunResult(
         len(everything), skipped, computed, failed, lost, n_workers, time.perf_counter() - t0
     )

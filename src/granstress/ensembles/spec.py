@@ -218,6 +218,8 @@ def _check_family(
 ) -> None:
     at = f"family[{i}]"
     if isinstance(f, Jammed):
+        _distinct(f"{at}.grains", f.grains, "a number of grains", str)
+        _distinct(f"{at}.pressures", f.pressures, "a pressure", _printed)
         try:
             mod = importlib.import_module(JAMMING_MODULE)
         except ImportError:
@@ -257,8 +259,27 @@ def _check_family(
             )
     if len({tuple(s) for s in f.supercells}) != len(f.supercells):
         raise InputError(f"{at}.supercells", "a supercell is listed twice")
-    if len(set(f.amplitudes)) != len(f.amplitudes):
-        raise InputError(f"{at}.amplitudes", "an amplitude is listed twice")
+    _distinct(f"{at}.amplitudes", f.amplitudes, "an amplitude", _printed)
+
+
+def _printed(v: float) -> str:
+    """A value as it appears in a realisation's id (``%g``, 6 significant digits)."""
+    return f"{v:g}"
+
+
+def _distinct(field: str, values: list[Any], what: str, shown) -> None:
+    """Refuse two entries that would name the same realisations."""
+    seen: dict[str, int] = {}
+    for j, v in enumerate(values):
+        key = shown(v)
+        if key in seen:
+            same = "listed twice" if values[seen[key]] == v else "equal to 6 significant digits"
+            raise InputError(
+                f"{field}[{j}]",
+                f"{what} {v!r} is {same} ([{seen[key]}] is {values[seen[key]]!r}): two entries "
+                "would be the same realisations",
+            )
+        seen[key] = j
 
 
 def parse_spec(text: str, base: str | Path = ".") -> Spec:

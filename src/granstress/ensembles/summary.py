@@ -422,16 +422,24 @@ def fit_power_law(
     M = np.asarray(sizes, float)
     y = np.asarray(values, float)
     e = np.asarray(errors, float)
-    use = (M > 0) & (y > 0) & (e > 0) & np.isfinite(y) & np.isfinite(e)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(y > 0, e / y, 0.0)
+    # a relative error below 1e-12 is no error estimate (ties at the median)
+    use = (M > 0) & (y > 0) & (rel > 1e-12) & np.isfinite(y) & np.isfinite(rel)
     out = Fit(quantity, M.tolist(), y.tolist(), e.tolist(), None, None, None, None)
-    if np.count_nonzero(np.unique(M[use])) < 2:
+    if len(np.unique(M[use])) < 2:
         return out
     x = np.log(M[use])
     ly = np.log(y[use])
     s = e[use] / y[use]  # error of log y
     w = 1.0 / s**2
     A = np.stack([np.ones_like(x), x], axis=1)
-    cov = np.linalg.inv(A.T @ (w[:, None] * A))
+    try:
+        cov = np.linalg.inv(A.T @ (w[:, None] * A))
+    except np.linalg.LinAlgError:
+        return out
+    if not np.all(np.isfinite(cov)):
+        return out
     coef = cov @ (A.T @ (w * ly))
     dof = len(x) - 2
     chi2 = float(np.sum(w * (ly - A @ coef) ** 2))
