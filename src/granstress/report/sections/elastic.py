@@ -46,7 +46,7 @@ class ModuliRow:
     pressure: float
     seed: int
     grains: int
-    delta_z: float
+    delta_z: float  # 2 (C - C_iso) / N, C_iso = d (N - 1) + 1 (fixed cell)
     bulk: float
     shear: float
     shear_no_prestress: float
@@ -76,7 +76,7 @@ def moduli_rows(st: Settings) -> tuple[list[ModuliRow], dict]:
             for seed in st.seeds(13 if law == "harmonic" else 14, n_seeds):
                 arr = packing(law, p, seed, grains)
                 on, off = elastic(arr), elastic(arr, prestress=False)
-                dz = 2 * on.contacts / on.grains - 4
+                dz = 2 * on.excess_contacts / on.grains
                 rows.append(
                     ModuliRow(
                         law, p, seed, on.grains, dz,
@@ -162,7 +162,7 @@ def law_sensitivity_rows(arrays: dict, st: Settings) -> list[dict]:
         E = EquilibriumOperator(arr).matrix(None, sparse=False)
         rows.append({
             "law": law, "pressure": p, "seed": seed,
-            "delta_z": 2 * arr.n_contacts / arr.n_grains - 4,
+            "delta_z": 2 * (arr.n_contacts - 2 * arr.n_grains + 1) / arr.n_grains,
             "local_self_stresses": int(Q.shape[1]),
             "difference": float(np.linalg.norm(diff)) / scale,
             "local_part": float(np.linalg.norm(Q.T @ diff)) / scale,
@@ -171,9 +171,14 @@ def law_sensitivity_rows(arrays: dict, st: Settings) -> list[dict]:
     return rows
 
 
+def _lowered(rows: list[ModuliRow]) -> int:
+    """Packings whose G is lower with the prestress than without."""
+    return sum(1 for r in rows if r.shear < r.shear_no_prestress)
+
+
 def _median_drop(rows: list[ModuliRow]) -> float:
     """Median of (G without prestress - G with it) / p."""
-    return float(np.median([(r.shear_no_prestress - r.shear) / r.pressure for r in rows]))
+    return float(np.nanmedian([(r.shear_no_prestress - r.shear) / r.pressure for r in rows]))
 
 
 def compute(sec: Section, st: Settings) -> None:
@@ -211,8 +216,8 @@ def compute(sec: Section, st: Settings) -> None:
     negative = [r for r in rows if r.shear < 0]
     sec.findings.append(
         f"With the prestress term, {len(negative)} of {len(rows)} packings have a negative "
-        "isotropic shear projection G (the prestress lowers G in every packing, by "
-        f"{_median_drop(rows):.2g} times p in the median): small packings jammed in a "
+        f"isotropic shear projection G (the prestress lowers G in {_lowered(rows)} of them, "
+        f"by {_median_drop(rows):.2g} times p in the median): small packings jammed in a "
         "fixed cell can be unstable to shear of the cell although their stiffness matrix "
         "is positive definite (Dagois-Bohy et al., PRL 109, 095703, 2012). The exponent "
         "fits use the moduli without the prestress term."
