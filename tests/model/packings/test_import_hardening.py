@@ -451,3 +451,13 @@ def test_atom_ids_must_be_exact_integers(tmp_path: Path, bad: str) -> None:
     rows[2] = f"{bad} 1 0.5005 0 0 2"
     message = refused(write(tmp_path, "i.dump", dump_text(64, rows)), "id", "integers")
     assert repr(float(bad)) in message
+
+
+def test_a_search_that_cannot_fit_is_refused_with_its_estimate(tmp_path: Path, monkeypatch) -> None:
+    path = write(tmp_path, "ok.dump", dump_text())
+    raw = load_packing(path)
+    need = search_estimate(raw).bytes
+    monkeypatch.setenv("GRANSTRESS_MEMORY_LIMIT", str(int(need)))  # 90% of it is usable
+    # the reading fits (about 6 times 1.3 KB plus its buffers), the search does not
+    monkeypatch.setattr("granstress.model.packings.raw.READ_CHUNK", 1024)
+    refused(path, "file: the contact search of 64 grains", "needs about", "available")

@@ -259,7 +259,7 @@ def import_packing(
     raw = load_packing(path, fmt, frame=frame, box=box, dimension=dimension)
     check_lengths(raw, gap)
     if contacts is None:
-        check_fits(search_estimate(raw, gap), "radius", "check the radii and the box (units?)")
+        check_fits(search_estimate(raw, gap), "file", "a smaller packing, or check the radii")
     name = Path(path).name
     where = f"frame {raw.frame}" if raw.frame is not None else ""
     if raw.timestep is not None:
