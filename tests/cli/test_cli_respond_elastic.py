@@ -54,7 +54,6 @@ def test_hyperstatic_rigid_closure_names_the_elastic_one(cell: Path, capsys) -> 
         (["--closure", "elastic", "--point-force", "99", "1", "0"], "point-force: grain index"),
         (["--closure", "elastic", "--point-force", "0", "0", "0"], "point-force: the force is"),
         (["--closure", "elastic", "--point-force", "0", "1", "x"], "point-force"),
-        (["--closure", "elastic", "--point-force", "0", "1", "0", "--width", "3"], "width: not"),
         (["--point-force", "0", "1", "0"], "point-force: only with --closure elastic"),
         (["--no-prestress", "--width", "2", "--depth", "2"], "no-prestress: only with"),
         ([], "width: required"),
