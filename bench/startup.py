@@ -10,8 +10,9 @@ variant alike), the wall time of
 for the current tree (``src/``) and for the baseline commit :data:`BASELINE`, checked
 out as a git worktree (``git worktree add``) and run with its own ``PYTHONPATH``.
 Each command is run :data:`REPEAT` times per variant; medians, the interquartile range
-and the ratio current / baseline of the medians are reported, with the load average
-before and after. Results go to ``bench/results-startup.json``.
+and the ratio current / baseline of the medians are reported for the wall time and for
+the CPU time of the child (user + system, far less sensitive to the machine's load),
+with the load average before and after. Results go to ``bench/results-startup.json``.
 
 The target is ``--help`` and ``lattice`` under 0.35 s on an unloaded machine; on a
 loaded one the ratios, measured in the same run, are what compares.
@@ -23,6 +24,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -58,18 +60,22 @@ def _worktree(commit: str) -> Path:
     return where
 
 
-def _time(argv: list[str], src: Path) -> float:
+def _time(argv: list[str], src: Path) -> tuple[float, float]:
+    """Wall time and CPU time (user + system of the child) of one run."""
     env = {**os.environ, "PYTHONPATH": str(src)}
     env.pop("PYTHONSTARTUP", None)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run(
         [sys.executable, *argv], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
         cwd=tempfile.gettempdir(),
     )  # fmt: skip
     dt = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if r.returncode != 0:
         raise RuntimeError(f"{argv} with {src} exited {r.returncode}: {r.stderr.decode()[-300:]}")
-    return dt
+    return dt, cpu
 
 
 def _stats(xs: list[float]) -> dict:
@@ -94,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     repeat = 3 if args.quick else args.repeat
     variants = {"current": ROOT / "src", "baseline": _worktree(BASELINE) / "src"}
     times: dict[str, dict[str, list[float]]] = {v: {c: [] for c in COMMANDS} for v in variants}
+    cpus: dict[str, dict[str, list[float]]] = {v: {c: [] for c in COMMANDS} for v in variants}
     load_before = os.getloadavg()
     for src in variants.values():  # warm the file cache and byte-code of both trees
         for cmd in COMMANDS.values():
@@ -101,7 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     for _ in range(repeat):
         for cmd_name, cmd in COMMANDS.items():
             for name, src in variants.items():
-                times[name][cmd_name].append(_time(cmd, src))
+                wall, cpu = _time(cmd, src)
+                times[name][cmd_name].append(wall)
+                cpus[name][cmd_name].append(cpu)
     load_after = os.getloadavg()
     results: dict = {
         "benchmark": "start-up of short commands (wall time of a fresh interpreter)",
@@ -120,13 +129,23 @@ def main(argv: list[str] | None = None) -> int:
         "commands": {},
     }
     print(f"load average {load_before[0]:.2f} (before), {load_after[0]:.2f} (after)")
-    print(f"{'command':32s} {'current':>10s} {'baseline':>10s} {'ratio':>7s}")
+    print(f"{'command':32s} {'wall now':>9s} {'baseline':>9s} {'ratio':>6s}"
+          f" {'CPU now':>9s} {'baseline':>9s} {'ratio':>6s}")  # fmt: skip
     for cmd_name in COMMANDS:
         cur = _stats(times["current"][cmd_name])
         base = _stats(times["baseline"][cmd_name])
         ratio = cur["median_s"] / base["median_s"]
-        results["commands"][cmd_name] = {"current": cur, "baseline": base, "ratio": ratio}
-        print(f"{cmd_name:32s} {cur['median_s']:9.3f}s {base['median_s']:9.3f}s {ratio:7.2f}")
+        ccur = _stats(cpus["current"][cmd_name])
+        cbase = _stats(cpus["baseline"][cmd_name])
+        cratio = ccur["median_s"] / cbase["median_s"] if cbase["median_s"] > 0 else None
+        results["commands"][cmd_name] = {
+            "current": cur, "baseline": base, "ratio": ratio,
+            "cpu_current": ccur, "cpu_baseline": cbase, "cpu_ratio": cratio,
+        }  # fmt: skip
+        print(
+            f"{cmd_name:32s} {cur['median_s']:8.3f}s {base['median_s']:8.3f}s {ratio:6.2f}"
+            f" {ccur['median_s']:8.3f}s {cbase['median_s']:8.3f}s {cratio or 0:6.2f}"
+        )
     floor = results["commands"]["python -c pass"]["current"]["median_s"]
     for cmd_name in COMMANDS:
         if cmd_name != "python -c pass":

@@ -220,10 +220,29 @@ def test_a_signal_keeps_a_previous_report(tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["rep"]
 
 
+def _wait_for_sigint_handler(proc: subprocess.Popen) -> None:
+    """Wait until the child catches SIGINT (``SigCgt`` of ``/proc/PID/status``): before
+    that the interpreter is not initialised and a SIGINT kills it outright, whatever
+    the program does (on a loaded machine that takes more than the delays below)."""
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{proc.pid}/status") as fh:
+                caught = next(ln for ln in fh if ln.startswith("SigCgt:"))
+        except (OSError, StopIteration):
+            caught = "SigCgt: 0"
+        if int(caught.split()[1], 16) & (1 << (signal.SIGINT - 1)):
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.005)
+    raise AssertionError("the child never caught SIGINT")
+
+
 @pytest.mark.parametrize("delay", [0.3, 0.8])
 def test_sigint_during_start_up_is_one_line_and_130(tmp_path, delay):
     out = tmp_path / "rep"
     proc = _spawn(out, tmp_path)
+    _wait_for_sigint_handler(proc)  # the interpreter is up (not a kill before Python runs)
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
