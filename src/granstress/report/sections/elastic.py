@@ -21,7 +21,9 @@ from granstress.model.compliance import Interaction, with_interaction
 from granstress.model.packings.jamming import jam
 from granstress.periodic.elastic import elastic
 from granstress.periodic.equilibrium import EquilibriumOperator
-from granstress.report.core import Check, Section, Settings, Table, flag_check
+from granstress.plot import figures as plots
+from granstress.report import figures as F
+from granstress.report.core import Check, Figure, Section, Settings, Table, flag_check
 from granstress.transmission.elastic import elastic_response
 
 PAPER = (
@@ -171,6 +173,38 @@ def law_sensitivity_rows(arrays: dict, st: Settings) -> list[dict]:
     return rows
 
 
+def moduli_figure(rows: list[ModuliRow]) -> Figure:
+    """Left: B and G (no prestress) against p; right: G/B against Delta z."""
+    fig = plots.new_figure(9.6, 4.0)
+    left, right = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    for law, marker in (("harmonic", "o"), ("hertz", "s")):
+        r = [x for x in rows if x.law == law and x.shear_no_prestress > 0 and x.delta_z > 0]
+        p = np.array([x.pressure_measured for x in r])
+        left.loglog(p, [x.bulk_no_prestress for x in r], marker, label=f"B, {law}")
+        left.loglog(p, [x.shear_no_prestress for x in r], marker, mfc="none", label=f"G, {law}")
+        right.loglog([x.delta_z for x in r],
+                     [x.shear_no_prestress / x.bulk_no_prestress for x in r], marker,
+                     label=law)  # fmt: skip
+    dz = np.array([x.delta_z for x in rows if x.delta_z > 0])
+    if dz.size:
+        line = np.array([dz.min(), dz.max()])
+        right.loglog(line, 0.3 * line, "k--", label="slope 1")
+    left.set_xlabel("pressure p")
+    left.set_ylabel("modulus")
+    left.legend(fontsize=7)
+    right.set_xlabel("Delta z")
+    right.set_ylabel("G / B")
+    right.legend(fontsize=7)
+    fig.subplots_adjust(wspace=0.35, bottom=0.15)
+    return F.make(
+        "elastic-moduli",
+        "Jammed disk packings: bulk (filled) and shear (open) moduli without the prestress "
+        "term against the pressure (left), and G/B against the excess coordination with "
+        "the expected slope 1 (right).",
+        fig,
+    )
+
+
 def _lowered(rows: list[ModuliRow]) -> int:
     """Packings whose G is lower with the prestress than without."""
     return sum(1 for r in rows if r.shear < r.shear_no_prestress)
@@ -194,6 +228,7 @@ def compute(sec: Section, st: Settings) -> None:
         )
     )
     fits = exponent_fits(rows)
+    sec.figures.append(moduli_figure(rows))
     sec.tables.append(
         Table(
             "Power-law exponents (least squares in log-log, standard errors), no prestress",
