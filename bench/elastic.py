@@ -14,7 +14,10 @@ For each cell, in the same process and on the same pinned stiffness matrix ``H_r
   of the relaxation alone;
 * **spsolve** (the baseline): ``scipy.sparse.linalg.spsolve(H_r, rhs)`` on the same
   matrix and right-hand sides (SuperLU, COLAMD ordering, partial pivoting), with the
-  largest difference of its relaxation from the landed one.
+  largest difference of its relaxation from the landed one;
+* **response**: :func:`granstress.transmission.elastic.elastic_response` to a point
+  force with the factorisation reused, alone and with the coarse-grained stress and
+  the continuum comparison at ``W = 2``.
 
 Printed: wall seconds, the ratios spsolve / lu+solve, and the 1-minute load average
 before and after each case (the machine is shared: compare ratios, not seconds).
@@ -76,6 +79,16 @@ def case(name: str, array) -> dict:
     y = spsolve(A.tocsc(), rhs)
     t_sp = time.perf_counter() - t0
     diff = float(np.max(np.abs(x - y)) / max(np.max(np.abs(y)), 1e-300))
+    # the point-load response with the same factorisation, and with its stress field
+    from granstress.transmission.elastic import elastic_response
+
+    t0 = time.perf_counter()
+    elastic_response(array, 0, [0.0, -1.0], system=sysm)
+    t_resp = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    elastic_response(array, 0, [0.0, -1.0], system=sysm, coarse_grain=2.0,
+                     elastic_tensor=res.elastic_tensor)  # fmt: skip
+    t_cg = time.perf_counter() - t0
     load1 = _load()
     out = {
         "case": name,
@@ -87,6 +100,8 @@ def case(name: str, array) -> dict:
         "spsolve_s": t_sp,
         "ratio_spsolve_over_lu_solve": t_sp / t_lu,
         "relative_difference": diff,
+        "response_s": t_resp,
+        "response_coarse_grained_s": t_cg,
         "bulk_modulus": res.bulk_modulus,
         "shear_modulus": res.shear_modulus,
         "zero_modes": res.zero_modes,
@@ -98,6 +113,7 @@ def case(name: str, array) -> dict:
     print(
         f"{name:>28s} {N:>7d} grains  elastic {t_elastic:7.2f} s  lu+solve {t_lu:6.2f} s  "
         f"spsolve {t_sp:7.2f} s  ratio {t_sp / t_lu:5.2f}  diff {diff:.1e}  "
+        f"response {t_resp:.2f} s (W = 2: {t_cg:.2f} s)  "
         f"B {res.bulk_modulus:.4f} G {res.shear_modulus:.4f}  load {load0:.1f}->{load1:.1f}",
         flush=True,
     )
