@@ -198,7 +198,8 @@ def _add_elastic_options(p: argparse.ArgumentParser) -> None:
         choices=("rigid", "elastic"),
         default="rigid",
         help="rigid (default): forces from the statics of a slab; elastic: compliant grains, "
-        "the response of the periodic cell to --point-force",
+        "the stiffness system of the slab (with --width and --depth) or the response of the "
+        "periodic cell to --point-force",
     )
     p.add_argument(
         "--point-force",
@@ -229,8 +230,8 @@ def _run_elastic(args: argparse.Namespace) -> int:
         if getattr(args, name, None):
             raise InputError(
                 name.replace("_", "-"),
-                "not with --closure elastic (the response of the periodic cell; slabs of "
-                "compliant grains are not available yet)",
+                "not with --closure elastic --point-force (the response of the periodic "
+                "cell; a slab of compliant grains needs --width and --depth)",
             )
     if not args.point_force:
         raise InputError("point-force", "--closure elastic needs --point-force GRAIN FX FY [FZ]")
@@ -358,13 +359,14 @@ def _respond(
             stream_depths=args.stream,
             depths=o["depths"],
             progress=prog,
+            closure=args.closure,
         )
     except SingularSystemError as exc:
         hint = "" if auto_layer else " --layer auto picks a layer vector that avoids it;"
         if array.n_unknowns > array.n_equations:
             hint += (
-                " --closure elastic --point-force GRAIN FX FY gives the response of "
-                "compliant grains;"
+                " --closure elastic gives the forces of compliant grains in this slab "
+                "(--closure elastic --point-force GRAIN FX FY: in the periodic cell);"
             )
         raise SingularSystemError(
             f"{exc} (on the command line:{hint} --least-squares gives the least-squares forces)"
@@ -379,7 +381,7 @@ def _estimate(args: argparse.Namespace, o: dict[str, Any], array: PeriodicArray)
         width if len(width) > 1 else width[0],
         o["depth"],
         sides=args.sides,
-        method=args.method,
+        method="spsolve" if args.closure == "elastic" else args.method,
         stream_depths=args.stream,
         n_depths=16 if o["depths"] is None else len(o["depths"]),
     )
@@ -408,14 +410,21 @@ def run(args: argparse.Namespace) -> int:
     int
         0 on success (errors are raised as GranstressError).
     """
-    if args.closure == "elastic":
+    slab = args.width is not None or args.depth is not None
+    if args.closure == "elastic" and not slab:
         return _run_elastic(args)
     for name in ("point_force", "coarse_grain", "no_prestress"):
         if getattr(args, name) not in (None, False):
-            raise InputError(name.replace("_", "-"), "only with --closure elastic")
+            why = (
+                "not with --width/--depth (the periodic cell's option; the slab closure "
+                "omits the prestress and takes --force, --at, --grain)"
+                if args.closure == "elastic"
+                else "only with --closure elastic"
+            )
+            raise InputError(name.replace("_", "-"), why)
     for name in ("width", "depth"):
         if getattr(args, name) is None:
-            raise InputError(name, "required for a slab (--closure rigid)")
+            raise InputError(name, f"required for a slab (--closure {args.closure})")
     t_start = time.perf_counter()
     plot_path = check_plot_path(args.plot, "plot", inputs=(args.file,))
     vtk_path = (
@@ -567,6 +576,24 @@ def summary(r: dict) -> str:
         f" ({'square' if r['square'] else 'not square'}), solver {r['method']}"
     )
     con.print(f"residual max|E x + F| = {r['residual']:.3g}")
+    if r.get("closure") == "elastic":
+        con.print(
+            f"closure elastic: compliant grains (stiffness {r['stiffness_source']}, no "
+            f"prestress), {r['zero_modes']} zero modes, largest displacement "
+            f"{r['max_displacement']:.4g}"
+        )
+        spread = r.get("spread")
+        if spread and len(spread["layers"]) > 1:
+            peaks = spread["peaks"][1:]
+            one = all(p == 1 for p in peaks)
+            slope = spread["slope"]
+            con.print(
+                "transmitted force: "
+                + ("a single peak" if one else f"up to {max(peaks)} peaks")
+                + f" below every layer; width {spread['widths'][-1]:.4g} at depth "
+                f"{spread['depths'][-1]:.4g}"
+                + ("" if slope is None else f", width/depth slope {slope:.3g} (layers 1 .. H/2)")
+            )
     ten = r.get("tension")
     if ten:
         where = "" if ten.get("layers") == "all" else " (kept layers)"

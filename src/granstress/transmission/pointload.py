@@ -34,6 +34,7 @@ from granstress.model.array import PeriodicArray
 from granstress.model.inputs import as_array
 from granstress.model.scale import UNIT_RANGE, normalise
 from granstress.periodic.analysis import analyze
+from granstress.transmission.elasticslab import solve_elastic
 from granstress.transmission.loads import Load
 from granstress.transmission.rays import Ray
 from granstress.transmission.slab import Slab, build_slab
@@ -42,10 +43,21 @@ from granstress.transmission.solvers import solve, stream
 from granstress.transmission.solvers.common import Progress
 from granstress.transmission.stability import LayerChoice, mode_warnings, stable_layer
 
-__all__ = ["LOADS", "Law", "Response", "constitutive_law", "estimate_respond", "respond"]
+__all__ = [
+    "CLOSURES",
+    "LOADS",
+    "Law",
+    "Response",
+    "constitutive_law",
+    "estimate_respond",
+    "respond",
+]
 
 #: Load kinds of :func:`respond`.
 LOADS = ("point", "distributed", "gravity")
+
+#: Closures of :func:`respond`: rigid grains (statics) or compliant grains (elasticity).
+CLOSURES = ("rigid", "elastic")
 
 
 @dataclass(frozen=True)
@@ -187,9 +199,13 @@ _RAY_LENGTH_KEYS = ("fit_rms", "offset")
 
 def _lengths_back(out: dict[str, Any], unit: float) -> None:
     """Multiply the length-valued entries of a response dict by ``unit`` (in place)."""
-    for key in _LENGTH_KEYS:
+    for key in _LENGTH_KEYS + ("max_displacement",):
         if key in out and out[key] is not None:
             out[key] = (np.asarray(out[key], dtype=float) * unit).tolist()
+    spread = out.get("spread")
+    if spread:  # the elastic closure's widths and depths
+        for key in ("depths", "widths"):
+            spread[key] = (np.asarray(spread[key], dtype=float) * unit).tolist()
     for ray in out.get("ray_details", {}).get("rays", []):
         for key in _RAY_LENGTH_KEYS:
             if ray.get(key) is not None:
@@ -347,6 +363,7 @@ def respond(
     depths: Sequence[int] | None = None,
     progress: Progress | None = None,
     check_resources: bool = True,
+    closure: str = "rigid",
 ) -> Response:
     """Cut a slab from ``array``, load it, solve it and say what it means.
 
@@ -387,6 +404,10 @@ def respond(
     check_resources : bool
         Refuse a slab that cannot fit in the available memory (or would take longer
         than :data:`~granstress.core.estimates.MAX_SECONDS`) before building it.
+    closure : {"rigid", "elastic"}
+        Rigid grains (the forces from the statics of the slab) or compliant grains
+        (:func:`~granstress.transmission.elasticslab.solve_elastic`: the stiffness
+        system of the same slab, one sparse LU; for hyperstatic arrays).
 
     Returns
     -------
@@ -405,6 +426,12 @@ def respond(
     timings: dict[str, float] = {}
     if depths is not None and not stream_depths:
         raise InputError("depths", "only with --stream")
+    if closure not in CLOSURES:
+        raise InputError("closure", f"must be one of {', '.join(CLOSURES)}")
+    elastic = closure == "elastic"
+    if elastic and (stream_depths or method != "auto" or singular != "raise"):
+        what = "stream" if stream_depths else ("method" if method != "auto" else "least-squares")
+        raise InputError(what, "not with --closure elastic (one sparse LU of the stiffness matrix)")
     if stream_depths and sides != "periodic":
         raise InputError("stream", "streaming needs periodic sides")
     if check_resources:
@@ -413,7 +440,7 @@ def respond(
             width,
             depth,
             sides=sides,
-            method=method,
+            method="spsolve" if elastic else method,
             stream_depths=stream_depths,
             n_depths=16 if depths is None else len(depths),
         )
@@ -430,7 +457,9 @@ def respond(
     t0 = time.perf_counter()
     if progress is not None:
         progress("solving", 0.0)
-    if stream_depths:
+    if elastic:
+        resp = solve_elastic(slab, ld_solved, progress=progress)
+    elif stream_depths:
         resp = stream(slab, ld_solved, depths=depths, singular=singular, progress=progress)
     else:
         resp = solve(slab, ld_solved, method=method, singular=singular, progress=progress)
@@ -446,7 +475,11 @@ def respond(
     predicted = resp.predicted_rays
     timings["measure"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    grow = mode_warnings(array, depth, _layer_vector(layer_v, array.dimension), resp.conditioning)
+    grow = (
+        []  # growing modes are those of the rigid statics
+        if elastic
+        else mode_warnings(array, depth, _layer_vector(layer_v, array.dimension), resp.conditioning)
+    )
     timings["dispersion"] = time.perf_counter() - t0
     law, law_notes = constitutive_law(array, predicted)
     tension = resp.tension.warning()
