@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parents[1] / "bench"
 
 
@@ -29,6 +31,7 @@ def test_closed_form_table_agrees_with_the_engine_where_the_forms_apply() -> Non
             assert max(values) < 1e-8, (key, max(values))
 
 
+@pytest.mark.slow
 def test_closed_form_script_prints_a_table() -> None:
     out = subprocess.run(
         [sys.executable, str(BENCH / "closedforms.py"), "--seeds", "2"],

@@ -114,6 +114,7 @@ def test_twist_makes_elliptic_and_no_compression():
         assert w[0] * w[1] > 0  # definite
 
 
+@pytest.mark.slow
 def test_compression_implies_hyperbolic_sweep():
     """A compressive supported stress forces an indefinite N (2D)."""
     seen = {True: 0, False: 0}
@@ -211,7 +212,10 @@ def test_spec_honeycomb_has_zero_displacement():
     assert analyze(arr).class_ == "DL"
 
 
-@pytest.mark.parametrize("seed", range(5))
+# one seed in the fast tier, all five in the full suite
+@pytest.mark.parametrize(
+    "seed", [0, *(pytest.param(s, marks=pytest.mark.slow) for s in range(1, 5))]
+)
 def test_honeycomb_and_diamond_classes(seed):
     rng = np.random.default_rng(100 + seed)
     plain = analyze(G.honeycomb(seed=seed))
@@ -252,6 +256,7 @@ def test_seed_reproducible_and_regular_without_seed():
     assert np.allclose(G.cubic(seed=3).lattice, np.eye(3))  # distortion defaults to 0
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), tilt=st.floats(0.02, 0.3))
 def test_triangular_random_seeds_carry_compression(seed, tilt):

@@ -17,6 +17,9 @@ from granstress.model.array import PeriodicArray
 from granstress.model.generators import generate
 from granstress.periodic.analysis import PeriodicAnalysis
 
+#: Cells of hundreds to thousands of grains: the slow tier.
+pytestmark = pytest.mark.slow
+
 
 def disordered(name: str, diag: list[int], amplitude: float, seed: int) -> PeriodicArray:
     """Supercell ``diag`` of the regular array ``name`` with every grain and contact moved

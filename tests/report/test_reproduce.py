@@ -162,6 +162,7 @@ def test_sections_fail_on_a_failing_check_error_or_missing_module():
     assert "no_such_module_xyz" in s.missing
 
 
+@pytest.mark.slow
 def test_a_wrong_closed_form_makes_the_section_fail(monkeypatch):
     import granstress.periodic.closedforms as cf
 

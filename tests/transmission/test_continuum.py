@@ -334,6 +334,7 @@ def test_spec_honeycomb_rays_along_lattice_directions():
 
 
 # ------------------------------------------------------------------ fields
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["gl", "dl", "dl-oblique"])
 def test_fourier_route_reproduces_ray_profile(which):
     if which == "gl":
