@@ -42,6 +42,7 @@ from rich.table import Table
 from rich.text import Text
 
 from granstress.cli.common import Outputs, check_plot_path, emit, parse_float, parse_int
+from granstress.cli.common import Progress as ScanProgress
 from granstress.core.errors import AnalysisError, GranstressError, InputError
 from granstress.core.linalg import RANK_RTOL, SPARSE_ANALYSIS_LIMIT, RankDecision
 from granstress.core.serialize import dumps
@@ -158,8 +159,11 @@ def run(args: argparse.Namespace) -> int:
     if plot_to is not None and grid is None:
         raise InputError("--bloch-plot", "needs --bloch-scan N")
     plot_path = check_plot_path(plot_to, "--bloch-plot", inputs=(args.file,))
+    scan_estimate = None
     if grid is not None:  # a scan that cannot fit is refused before the analysis
-        check_bloch_scan(array, grid, _bloch_solver(args.solver), field="--bloch-scan")
+        scan_estimate = check_bloch_scan(
+            array, grid, _bloch_solver(args.solver), field="--bloch-scan"
+        )
     show = not getattr(args, "no_progress", False)
     with progress_reporter(array, enabled=show) as progress:
         an = _guarded(
@@ -170,15 +174,20 @@ def run(args: argparse.Namespace) -> int:
     _guarded("measured forces", lambda: an.measured_forces)
     scan = None
     if grid is not None:
-        scan = _guarded(
-            "Bloch scan", lambda: bloch_scan(array, grid, solver=_bloch_solver(args.solver))
-        )
+        # a slow scan says its estimate and then its progress on standard error
+        with ScanProgress(
+            "analyze", estimate=scan_estimate, enabled=show, stage="Bloch scan"
+        ) as scan_progress:
+            scan = _guarded(
+                "Bloch scan",
+                lambda: bloch_scan(
+                    array, grid, solver=_bloch_solver(args.solver), progress=scan_progress
+                ),
+            )
     if args.json:
         text = _guarded("writing the report", lambda: json_report(an, bloch=scan))
     else:
-        text = _guarded(
-            "writing the summary", lambda: summary(an, source=args.file, bloch=scan)
-        )
+        text = _guarded("writing the summary", lambda: summary(an, source=args.file, bloch=scan))
     with Outputs() as outputs:
         if plot_path is not None and scan is not None:
             save_bloch_plot(scan, plot_path, outputs)
