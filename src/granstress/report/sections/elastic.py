@@ -18,6 +18,7 @@ import numpy as np
 from granstress.core.errors import AnalysisError
 from granstress.core.linalg import subspaces
 from granstress.model.compliance import Interaction, with_interaction
+from granstress.model.generators import generate
 from granstress.model.packings.jamming import jam
 from granstress.periodic.elastic import elastic
 from granstress.periodic.equilibrium import EquilibriumOperator
@@ -205,6 +206,49 @@ def moduli_figure(rows: list[ModuliRow]) -> Figure:
     )
 
 
+def response_figure(arrays: dict) -> tuple[Figure, dict]:
+    """Coarse-grained stress increment against the continuum Green's function along the
+    line through the load, for a triangular spring crystal and a jammed packing."""
+    crystal = generate("disks_triangular").supercell(np.diag([16, 16]))
+    cases = [("triangular spring crystal", crystal, 2.0)]
+    key = min((k for k in arrays if k[0] == "harmonic"), key=lambda k: -k[1], default=None)
+    if key is not None:
+        cases.append((f"jammed harmonic, p = {key[1]:g}", arrays[key], 1.0))
+    fig = plots.new_figure(9.6, 3.8)
+    out = {}
+    for j, (label, arr, W) in enumerate(cases):
+        ax = fig.add_subplot(1, len(cases), j + 1)
+        try:
+            res = elastic_response(arr, 0, [0.0, -1.0], prestress=False, coarse_grain=W)
+        except AnalysisError as exc:
+            ax.set_title(f"{label}: {exc}"[:60], fontsize=8)
+            continue
+        n1 = res.grid[1]
+        frac = (arr.centers[0] @ np.linalg.inv(arr.lattice)) % 1.0
+        col = int(round(frac[0] * res.grid[0])) % res.grid[0]
+        y = np.arange(n1) / n1 * np.linalg.norm(arr.lattice[1])
+        ax.plot(y, res.stress_increment[col, :, 1, 1], "o", ms=3, label="coarse-grained")
+        ax.plot(y, res.continuum_stress[col, :, 1, 1], "-", label="continuum (own C)")
+        ax.axvline(frac[1] * np.linalg.norm(arr.lattice[1]), color="0.6", lw=0.8)
+        ax.set_title(f"{label}, W = {W:g}: deviation {res.deviation:.2g}", fontsize=8)
+        ax.set_xlabel("position along the second cell vector (grey: the load)")
+        ax.set_ylabel("sigma_yy increment")
+        ax.legend(fontsize=7)
+        out[label] = res.deviation
+    fig.subplots_adjust(wspace=0.35, bottom=0.15)
+    return (
+        F.make(
+            "elastic-response",
+            "Stress increment sigma_yy under a unit downward force on one grain (balanced "
+            "by -F/N on every grain, fixed cell; no prestress), coarse-grained with a "
+            "Gaussian of width W, along the column of grid points through the load, against "
+            "the periodic elastic Green's function of the packing's own elastic tensor.",
+            fig,
+        ),
+        out,
+    )
+
+
 def _lowered(rows: list[ModuliRow]) -> int:
     """Packings whose G is lower with the prestress than without."""
     return sum(1 for r in rows if r.shear < r.shear_no_prestress)
@@ -257,6 +301,9 @@ def compute(sec: Section, st: Settings) -> None:
         "is positive definite (Dagois-Bohy et al., PRL 109, 095703, 2012). The exponent "
         "fits use the moduli without the prestress term."
     )
+    fig, devs = response_figure(arrays)
+    sec.figures.append(fig)
+    sec.results["response_deviation"] = devs
     sens = law_sensitivity_rows(arrays, st)
     skipped = len(arrays) - len(sens)
     if skipped:
