@@ -42,14 +42,16 @@ import sys
 import tomllib
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
-from typing import Any, TextIO, TypeVar
+from typing import TYPE_CHECKING, Any, TextIO, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError
 
 from granstress.core.errors import InputError
 from granstress.model.array import GEOMETRY_RTOL, PeriodicArray
 from granstress.model.interaction import Interaction
+
+if TYPE_CHECKING:
+    from granstress.model.schema import _ArrayDoc, _ContactDoc
 
 __all__ = [
     "FORMATS",
@@ -204,66 +206,6 @@ def dumps_array(array: PeriodicArray, indent: int | None = 2) -> str:
     return json.dumps(array_to_dict(array), indent=indent)
 
 
-# ---------------------------------------------------------------------- schema
-_ITEM = ConfigDict(strict=True, allow_inf_nan=False, extra="forbid")
-
-
-class _GrainDoc(BaseModel):
-    """Schema of one grain."""
-
-    model_config = _ITEM
-
-    name: str
-    center: list[float]
-    radius: float | None = None
-    source_id: str | int | None = None
-
-
-class _ContactDoc(BaseModel):
-    """Schema of one contact."""
-
-    model_config = _ITEM
-
-    between: list[str]
-    offset: list[int]
-    point: list[float]
-    normal: list[float]
-    friction: bool = False
-    force: float | list[float] | None = None
-    stiffness: float | list[float] | None = None
-
-
-class _InteractionDoc(BaseModel):
-    """Schema of the optional interaction record."""
-
-    model_config = _ITEM
-
-    law: str
-    exponent: float | None = None
-    energy_scale: float = 1.0
-    tangential_ratio: float = 1.0
-
-
-class _ArrayDoc(BaseModel):
-    """Schema of a whole array document (unknown top-level fields are ignored)."""
-
-    model_config = ConfigDict(strict=True, allow_inf_nan=False, extra="ignore")
-
-    description: str = ""
-    dimension: int
-    lattice: list[list[float]]
-    interaction: _InteractionDoc | None = None
-    grains: list[_GrainDoc]
-    contacts: list[_ContactDoc]
-
-
-_ALLOWED_FIELDS = {
-    "grains": ", ".join(_GrainDoc.model_fields),
-    "contacts": ", ".join(_ContactDoc.model_fields),
-    "interaction": ", ".join(_InteractionDoc.model_fields),
-}
-
-
 # ---------------------------------------------------------------------- messages
 def _oneline(text: object) -> str:
     """Collapse all whitespace runs (newlines included) into single spaces."""
@@ -329,6 +271,8 @@ def _schema_message(err: Mapping[str, Any]) -> str:
         return "required field is missing"
     if kind == "extra_forbidden":
         loc = err.get("loc", ())
+        from granstress.model.schema import _ALLOWED_FIELDS
+
         allowed = _ALLOWED_FIELDS.get(str(loc[0]) if loc else "", "")
         return f"unknown field (allowed: {allowed})" if allowed else "unknown field"
     if kind.startswith("int_"):
@@ -572,6 +516,10 @@ def _guard(fn: Callable[[], _T]) -> _T:
 def _from_dict(data: object) -> PeriodicArray:
     if not isinstance(data, Mapping):
         raise _fail("file", f"the top level must be an object, got {_describe(data)}")
+    from pydantic import ValidationError
+
+    from granstress.model.schema import _ArrayDoc
+
     try:
         doc = _ArrayDoc.model_validate(dict(data))
     except ValidationError as exc:
