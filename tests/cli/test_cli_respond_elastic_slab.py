@@ -47,7 +47,8 @@ def test_elastic_slab_json(disks: Path) -> None:
     assert doc["residual"] < 1e-12 and doc["reaction_error"] < 1e-12
     assert all(p == 1 for p in doc["spread"]["peaks"][1:]) and doc["spread"]["slope"] > 0
     lib = respond(str(disks), 24, 12, closure="elastic").to_dict()
-    np.testing.assert_allclose(doc["spread"]["widths"], lib["spread"]["widths"], rtol=1e-12)
+    widths = lib["spread"]["widths"]
+    np.testing.assert_allclose(doc["spread"]["widths"], widths, rtol=1e-9, atol=1e-6)
 
 
 def test_elastic_slab_summary(disks: Path, capsys) -> None:

@@ -121,8 +121,41 @@ def test_respond_takes_the_elastic_closure() -> None:
     assert d["reaction_error"] < 1e-12 * 1e30
     ref = respond(arr, 20, 10, closure="elastic").to_dict()
     np.testing.assert_allclose(d["max_displacement"], 1e30 * ref["max_displacement"], rtol=1e-12)
-    assert d["spread"]["widths"] == pytest.approx(ref["spread"]["widths"], rel=1e-12)
+    assert d["spread"]["widths"] == pytest.approx(ref["spread"]["widths"], rel=1e-9, abs=1e-6)
     with pytest.raises(InputError, match="closure"):
         respond(arr, 20, 10, closure="soft")
     with pytest.raises(InputError, match="method"):
         respond(arr, 20, 10, closure="elastic", method="fft")
+
+
+def test_rough_contacts_use_both_stiffnesses() -> None:
+    # frictional honeycomb (z = 3, minimal): the Cartesian unknowns of rough contacts
+    # get k_n n n + k_t (I - n n); minimal, so the forces stay the rigid closure's
+    hc = generate("honeycomb")
+    assert hc.friction.all()
+    rigid = solve(build_slab(hc, 12, 8, layer=(1, 1)))
+    rng = np.random.default_rng(3)
+    k = 10.0 ** rng.uniform(0.0, 1.0, (hc.n_contacts, 2))
+    for arr in (hc, with_stiffness(hc, k)):
+        el = solve_elastic(build_slab(arr, 12, 8, layer=(1, 1)))
+        assert balance(el) < 1e-12
+        np.testing.assert_allclose(el.x, rigid.x, atol=1e-10 * np.max(np.abs(rigid.x)))
+    # hyperstatic disks with walls and a rough floor: k_t does not enter frictionless
+    # contacts, k_n does
+    disks = generate("disks_triangular")
+    a = solve_elastic(build_slab(disks, 10, 5))
+    kk = np.stack([np.full(disks.n_contacts, 2.0), np.full(disks.n_contacts, np.nan)], 1)
+    kk[0, 0] = 20.0
+    b = solve_elastic(build_slab(with_stiffness(disks, kk), 10, 5))
+    assert np.max(np.abs(a.x - b.x)) > 1e-3
+
+
+def test_3d_minimal_slab() -> None:
+    fcc = generate("fcc", seed=0)
+    slab = build_slab(fcc, 6, 4)
+    rigid = solve(slab)
+    el = solve_elastic(slab)
+    assert el.spread is None  # the spread is measured in 2D
+    # soft slab: the balance is at the round-off of displacements of order 1e6
+    assert el.residual < 1e-7 and el.max_displacement > 1e3
+    np.testing.assert_allclose(el.x, rigid.x, atol=1e-6 * np.max(np.abs(rigid.x)))

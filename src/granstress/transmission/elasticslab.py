@@ -29,7 +29,12 @@ semi-definite, on the grains' displacements (and rotations of grains with torque
 equations). Support grains and wall grains have no equations: their displacement is
 zero (the bottom as in the rigid closure); contacts above the top are dropped (free
 top). The contact forces are ``x = -S E^T u`` and balance the load exactly
-(``E x + F = -(K u - F)``, round-off of the solve). For a square, non-singular ``E``
+(``E x + F = -(K u - F)``, after :data:`REFINE_STEPS` steps of iterative
+refinement) to the round-off of the displacements, about ``eps k max|u|``: small
+for stiff slabs (``1e-15`` for the hyperstatic disks), larger for the soft slabs of
+arrays at minimal coordination (``2e-9`` of the unit load on a 6 x 6 x 4 slab of
+the distorted fcc array, whose largest displacement is ``2.4e6``). For a square,
+non-singular ``E``
 (an array at minimal coordination) ``x = -E^{-1} F`` whatever the stiffnesses: the
 elastic closure then gives the rigid closure's forces.
 
@@ -97,6 +102,7 @@ from granstress.transmission.solvers.common import Progress, as_loads, residual
 __all__ = [
     "DENSE_MODES_LIMIT",
     "PEAK_RTOL",
+    "REFINE_STEPS",
     "ZERO_MODE_RTOL",
     "ElasticSlabResponse",
     "Spread",
@@ -108,6 +114,11 @@ __all__ = [
 #: Relative eigenvalue of the slab stiffness matrix (over its Gershgorin bound) at or
 #: below which a mode is a zero mode (see the module docstring).
 ZERO_MODE_RTOL = 1e-12
+
+#: Steps of iterative refinement of the solve (``u += K^-1 (F - K u)``): the soft modes
+#: of deep slabs at minimal coordination make ``K`` ill-conditioned, and each step
+#: brings the force balance ``E x + F = F - K u`` back towards round-off.
+REFINE_STEPS = 2
 
 #: A local maximum of a transmitted profile counts as a peak when it carries at least
 #: this share of the largest bin.
@@ -502,6 +513,8 @@ def solve_elastic(
     t1 = time.perf_counter()
     F = slab.load_vector(ld)
     u = lu.solve(F)
+    for _ in range(REFINE_STEPS):  # iterative refinement: E x + F = F - K u
+        u += lu.solve(F - K @ u)
     x = -(S @ (E.T @ u))
     timings["solve"] = time.perf_counter() - t1
     X = slab.expand(x).reshape(slab.depth, -1)
