@@ -131,9 +131,7 @@ def quick_report(
 
         return compute
 
-    specs = tuple(
-        SectionSpec(s.key, s.title, s.paper, replay(s.key)) for s in registry.SECTIONS
-    )
+    specs = tuple(SectionSpec(s.key, s.title, s.paper, replay(s.key)) for s in registry.SECTIONS)
     out = tmp_path_factory.getbasetemp() / "granstress-quick-report"
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(registry, "SECTIONS", specs)

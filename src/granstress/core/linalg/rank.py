@@ -188,7 +188,6 @@ def complement(B: np.ndarray, dim: int) -> np.ndarray:
     return U[:, B.shape[1] :]
 
 
-
 def span_distance(
     A: np.ndarray, B: np.ndarray, what: str = "span", rtol: float = RANK_RTOL
 ) -> tuple[float, RankDecision, RankDecision]:

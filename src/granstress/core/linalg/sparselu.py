@@ -187,4 +187,3 @@ def sparse_lu(F, scale: float = 1.0, seed: int = 0, perm: np.ndarray | None = No
     n = F.shape[0]
     d = 1e-13 * max(scale, 1.0) * (1.0 + rng.random(n))
     return wrap(splu((G + sp.diags_array(d)).tocsc(), permc_spec=spec))
-

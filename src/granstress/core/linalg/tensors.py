@@ -34,4 +34,3 @@ def to_mandel(S: np.ndarray) -> np.ndarray:
 def from_mandel(v: np.ndarray, d: int) -> np.ndarray:
     """Symmetric matrices from Mandel coordinates (..., D)."""
     return np.einsum("pij,...p->...ij", sym_basis(d), np.asarray(v))
-

@@ -22,7 +22,6 @@ AMPLITUDE_TOL = 1e-10
 REAL_KZ_RTOL = 1e-8
 
 
-
 @dataclass(frozen=True)
 class ContinuumLaw:
     """Force balance plus the constitutive law with physical normalisation.
@@ -162,7 +161,6 @@ def continuum_law(analysis: PeriodicAnalysis) -> ContinuumLaw:
             "stress components; the continuum route needs a square system"
         )
     return law
-
 
 
 def _unit(v, what: str) -> np.ndarray:
