@@ -3,15 +3,15 @@
 For one analysed cell (:class:`granstress.periodic.analysis.PeriodicAnalysis`):
 
 * the smallest non-zero singular value of E(0) (the analysis' own rank decision
-  on E(0), :attr:`Mechanism.e0_smallest`; E(0) is dimensionless, torque rows being
+  on E(0), `Mechanism.e0_smallest`; E(0) is dimensionless, torque rows being
   divided by the cell's length scale) and the same relative to the largest;
 * the smallest relative singular value of the Love-Weber map on the self-stresses
-  (:attr:`Mechanism.love_weber_rel`): the map from an orthonormal basis of the
+  (`Mechanism.love_weber_rel`): the map from an orthonormal basis of the
   self-stresses to their stresses (Mandel coordinates), its smallest kept singular
   value over its largest. Small means that some combination of self-stresses
   carries almost no macroscopic stress, so that the supported stress space - and
   its complement, the law - turns easily;
-* the law's sensitivity (:attr:`Mechanism.law_sensitivity`): the operator norm of
+* the law's sensitivity (`Mechanism.law_sensitivity`): the operator norm of
   the derivative of the law's projector P_N (Mandel coordinates, Frobenius norm)
   with respect to the contact normals, every frictionless contact's normal turned
   in its tangent plane, the rotations measured by their Euclidean norm over all

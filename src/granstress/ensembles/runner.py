@@ -201,14 +201,29 @@ def cap_workers(requested: int, per_worker: float, available: int | None = None)
 
 def _connect(scheduler: str):
     """A client of the running scheduler at ``scheduler`` with at least one worker."""
+    import threading
+
     import dask
     from distributed import Client
 
     timeout = f"{CONNECT_TIMEOUT:g}s"
-    try:
-        with dask.config.set({"distributed.comm.timeouts.connect": timeout}):
-            client = Client(scheduler, timeout=timeout)
-    except Exception as exc:  # noqa: BLE001 - any failure to connect is one line
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            with dask.config.set({"distributed.comm.timeouts.connect": timeout}):
+                box["client"] = Client(scheduler, timeout=timeout)
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            box["error"] = exc
+
+    # a peer that accepts and stays silent can stall the handshake past Client's own
+    # timeout: the connection gets a hard deadline in a thread of its own
+    th = threading.Thread(target=connect, daemon=True)
+    th.start()
+    th.join(CONNECT_TIMEOUT + 5.0)
+    client = box.get("client")
+    if client is None:
+        exc = box.get("error") or TimeoutError("no answer")
         why = " ".join(str(exc).split())[:200] or type(exc).__name__
         raise EnsembleError(
             f"--scheduler: cannot reach a Dask scheduler at {scheduler!r} within "

@@ -16,13 +16,13 @@ Per group (one family, one set of parameters, every index):
 
 * every principal angle (``d(d-1)/2`` of them for a GL law: 1 in 2D, 3 in 3D)
   between each realisation's law and the mean law: their sines per realisation
-  (:attr:`Group.law_sines`, largest first), their rms and their medians;
+  (`Group.law_sines`, largest first), their rms and their medians;
 * the robust spreads (:mod:`granstress.ensembles.statistics`): the median over
   realisations of the sine of the largest principal angle (``N_median``) and of
   the worse ray's deviation (``ray_median_deg``), each with its distribution-free
   order-statistic interval (68.3 %);
 * per family (one primitive cell), the mechanism's rank correlations
-  (:attr:`Summary.correlations`): Spearman's rho and p-value of the largest sine
+  (`Summary.correlations`): Spearman's rho and p-value of the largest sine
   against the smallest singular value of E(0), the Love-Weber map's smallest
   relative singular value and the law's sensitivity
   (:mod:`granstress.ensembles.mechanism`), pooled over the lattice's cells.
@@ -37,7 +37,7 @@ multiplied by ``sqrt(chi2 / dof)`` when that exceeds 1. Self-averaging means
 ``b = -1/2``. The median fits carry a verdict checked on the two halves of the
 sample (even and odd realisation indices): ``undetermined`` when they disagree.
 Families named ``LATTICE-SEED`` (one primitive cell each) are also pooled per
-lattice (:attr:`Summary.lattices`): the conclusion over cells, with each cell's own.
+lattice (`Summary.lattices`): the conclusion over cells, with each cell's own.
 """
 
 from __future__ import annotations
@@ -248,7 +248,7 @@ class Group:
         RMS sine of the angle from the mean law, and its error.
     members : list of str
         Ids of the realisations whose law enters the spreads (the most common number
-        of equations), in the order of :attr:`law_sines`.
+        of equations), in the order of `law_sines`.
     member_index : list of int
         Their indices within the group (the split-half check uses their parity).
     law_sines : list of list of float
@@ -264,7 +264,7 @@ class Group:
     ray_worst_deg : list of float
         Per hyperbolic member: the larger |deviation| of its two rays (degrees).
     ray_median : MedianCI or None
-        Median of :attr:`ray_worst_deg` (the robust spread of the rays).
+        Median of `ray_worst_deg` (the robust spread of the rays).
     mechanism : dict
         Predictor (:data:`PREDICTORS`) -> its value per member (None where not computed).
     """
