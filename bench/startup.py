@@ -116,7 +116,8 @@ def main(argv: list[str] | None = None) -> int:
         "benchmark": "start-up of short commands (wall time of a fresh interpreter)",
         "baseline_commit": BASELINE,
         "current_commit": subprocess.run(
-            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
             text=True,
         ).stdout.strip(),  # fmt: skip
         "python": platform.python_version(),

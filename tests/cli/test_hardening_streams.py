@@ -203,7 +203,7 @@ def test_a_pipe_closed_early_is_the_broken_pipe_error_never_a_silent_0(tmp_path,
     cmd = (
         f"PYTHONUNBUFFERED={unbuffered} "
         + " ".join([*granstress_command(), "lattice", "triangular", "--supercell", "60", "60"])
-        + " | head -c 10; echo \" rc=${PIPESTATUS[0]}\""
+        + ' | head -c 10; echo " rc=${PIPESTATUS[0]}"'
     )
     r = _shell(cmd, tmp_path)
     assert r.stdout.decode().endswith(" rc=1\n"), r.stdout[-40:]

@@ -37,5 +37,3 @@ def test_respond_json_keeps_every_key_and_adds_tension(capsys, tmp_path):
     assert main(["respond", str(path), "--width", "40", "--depth", "12"]) == 0
     text = capsys.readouterr().out
     assert f"contacts in tension: {t['in_tension']} of {t['contacts']}" in text
-
-

@@ -71,8 +71,9 @@ def test_the_supercells_smallest_singular_value_is_the_primitive_band():
         # the supercell's torque rows are scaled by its length, n times the cell's
         on_line = bloch_line(prim, t=np.arange(1, n) / n, torque_scale=1.0 / n)
         everywhere = min(
-            bloch_line(prim, direction=np.array(j, float), t=[1.0 / n], torque_scale=1.0 / n)
-            .singular_values[0]
+            bloch_line(
+                prim, direction=np.array(j, float), t=[1.0 / n], torque_scale=1.0 / n
+            ).singular_values[0]
             for j in itertools.product(range(n), repeat=3)
             if any(j)
         )

@@ -211,7 +211,7 @@ def law_jacobian(an, svd: tuple[np.ndarray, np.ndarray, np.ndarray] | None = Non
     Tm = to_mandel(T)  # (m, D)
     j = a.column_offsets[contacts]
     arow = (np.eye(D) - P) @ Tm.T  # (D, m)
-    brow = (Phi[j] @ Splus)  # (m, D)
+    brow = Phi[j] @ Splus  # (m, D)
     dP = np.einsum("pm,mq->mpq", arow, brow)
     dP = dP + np.swapaxes(dP, 1, 2)
     J = -dP.reshape(len(contacts), D * D).T  # dP_N = -dP

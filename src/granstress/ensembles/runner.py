@@ -185,9 +185,7 @@ def cap_workers(requested: int, per_worker: float, available: int | None = None)
     """
     avail = available_memory() if available is None else available
     cores = _cores()
-    by_memory = (
-        max(1, int(avail // (per_worker + WORKER_BASE_BYTES))) if avail else requested
-    )
+    by_memory = max(1, int(avail // (per_worker + WORKER_BASE_BYTES))) if avail else requested
     n = max(1, min(requested, cores, by_memory))
     if n >= requested:
         return requested, ""

@@ -797,9 +797,7 @@ def _series_fits(gs: list[Group]) -> tuple[Fit, Fit, RobustFit | None, RobustFit
     return fit("ray_spread_deg"), fit("N_spread"), rays, law
 
 
-def _pooled(
-    lattice: str, fixed: dict[str, Any], series: list[Series]
-) -> LatticeSeries | None:
+def _pooled(lattice: str, fixed: dict[str, Any], series: list[Series]) -> LatticeSeries | None:
     by_size: dict[str, list[Group]] = {}
     for se in series:
         for g in se.groups:
@@ -895,9 +893,9 @@ def summarise(rows: list[dict[str, Any]]) -> Summary:
         series.append(Series(family, json.loads(fixed), gs, ray, law, ray_m, law_m))
     lat_of: dict[tuple[str, str], list[Series]] = {}
     for se in series:
-        lat_of.setdefault(
-            (lattice_of(se.family), json.dumps(se.fixed, sort_keys=True)), []
-        ).append(se)
+        lat_of.setdefault((lattice_of(se.family), json.dumps(se.fixed, sort_keys=True)), []).append(
+            se
+        )
     lattices = []
     for (lattice, fixed), ss in sorted(lat_of.items()):
         ls = _pooled(lattice, json.loads(fixed), ss)

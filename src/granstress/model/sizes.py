@@ -35,6 +35,7 @@ __all__ = [
     "translation_grid_points",
 ]
 
+
 class _Cell(Protocol):
     """What the estimate reads of a :class:`~granstress.model.array.PeriodicArray`
     (this module is imported by it, so it does not import it back)."""

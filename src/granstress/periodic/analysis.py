@@ -96,6 +96,7 @@ def register_block(name: str, fn: Callable[[PeriodicAnalysis], Any]) -> None:
         raise ValueError(f"unknown analysis block {name!r}")
     _BLOCKS[name] = fn
 
+
 #: ``progress(stage, fraction)``: the stage being computed and the fraction done (0 to 1).
 Progress = Callable[[str, float], None]
 
@@ -482,9 +483,7 @@ class PeriodicAnalysis:
     # ------------------------------------------------------------------ display
     def __repr__(self) -> str:
         a = self.array
-        head = (
-            f"<PeriodicAnalysis {a.dimension}D, {a.n_grains} grains, {a.n_contacts} contacts"
-        )
+        head = f"<PeriodicAnalysis {a.dimension}D, {a.n_grains} grains, {a.n_contacts} contacts"
         if not self._done:
             return head + ", not computed>"
         gaps = [d.gap_ratio for d in self.rank_decisions if d.gap_ratio is not None]

@@ -133,8 +133,7 @@ class Characteristics2D:
             return f"elliptic: no real characteristics ({c} complex roots)"
         if kind == "partly elliptic":
             return (
-                f"partly elliptic: {n_real} real characteristic direction(s), "
-                f"{c} complex root(s)"
+                f"partly elliptic: {n_real} real characteristic direction(s), {c} complex root(s)"
             )
         return f"parabolic: {n_real} distinct real direction(s) for degree {self.degree}"
 

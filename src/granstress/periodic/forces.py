@@ -234,7 +234,6 @@ class MeasuredForces:
             out["predicted_forces"] = None if self.predicted is None else self.predicted.tolist()
         return out
 
-
     def __repr__(self) -> str:
         pred = (
             f"prediction deviation {self.prediction_deviation:.2e}"
@@ -300,9 +299,7 @@ def forces_of(analysis: PeriodicAnalysis) -> MeasuredForces | IncompleteForces |
     given = int(np.count_nonzero(~np.isnan(f.reshape(len(f), -1)).any(axis=1)))
     if given < array.n_contacts:
         return IncompleteForces(given, array.n_contacts)
-    return measured_forces(
-        array, f, rtol=analysis.rtol, solver=analysis.solver, analysis=analysis
-    )
+    return measured_forces(array, f, rtol=analysis.rtol, solver=analysis.solver, analysis=analysis)
 
 
 # PeriodicAnalysis.measured_forces is computed here (this module imports the analysis,

@@ -164,8 +164,7 @@ def plot_array(
     ax.set_ylabel("y")
     if title is None:
         title = (
-            f"{array.n_grains} grains, {array.n_contacts} contacts, "
-            f"z = {array.coordination:.3g}"
+            f"{array.n_grains} grains, {array.n_contacts} contacts, z = {array.coordination:.3g}"
         )
     ax.set_title(title, fontsize=10)
     return ax

@@ -230,7 +230,11 @@ def _section_html(i: int, s: Section) -> list[str]:
             f'src="data:image/png;base64,{b64}"><figcaption>{_inline(f.caption)}'
             "</figcaption></figure>"
         )
-    parts += ["<h3>Findings of this study</h3>", *(f"<p>{_inline(n)}</p>" for n in s.findings)] if s.findings else []  # noqa: E501
+    parts += (
+        ["<h3>Findings of this study</h3>", *(f"<p>{_inline(n)}</p>" for n in s.findings)]
+        if s.findings
+        else []
+    )  # noqa: E501
     for n in s.notes:
         parts.append(f'<p class="note"><b>Where this differs from the paper.</b> {_inline(n)}</p>')
     if s.error:
@@ -319,7 +323,11 @@ def render_markdown(sections: list[Section], info: RunInfo) -> str:
             out += _md_table(t.display_caption, t.columns, t.display_rows)
         for f in s.figures:
             out += [f"![{f.caption}]({f.filename})", "", f"*{f.caption}*", ""]
-        out += ["### Findings of this study", "", *(x for n in s.findings for x in (n, ""))] if s.findings else []  # noqa: E501
+        out += (
+            ["### Findings of this study", "", *(x for n in s.findings for x in (n, ""))]
+            if s.findings
+            else []
+        )  # noqa: E501
         for n in s.notes:
             out += [f"**Where this differs from the paper.** {n}", ""]
         if s.error:

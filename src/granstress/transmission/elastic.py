@@ -623,7 +623,7 @@ def crossover_length(
         l_star, status = None, "above"
     else:
         j = int(np.flatnonzero(~below)[-1])  # last width above the threshold
-        if j + 1 < len(Ws) and below[j + 1:].all():
+        if j + 1 < len(Ws) and below[j + 1 :].all():
             x0, x1 = math.log(Ws[j]), math.log(Ws[j + 1])
             y0, y1 = math.log(mean[j]), math.log(mean[j + 1])
             t = (math.log(CROSSOVER_DEVIATION) - y0) / (y1 - y0)

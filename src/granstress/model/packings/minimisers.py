@@ -320,5 +320,3 @@ def minimise(
         if goal == 0.0 and nn > 0 and res <= ROUNDOFF_GOAL * roundoff_floor(system, x):
             return x, st
     return x, st
-
-

@@ -287,4 +287,3 @@ def _next_fraction(
     # never more than MAX_STEP (relative) at once
     guess = min(max(guess, phi * (1.0 - MAX_STEP)), phi * (1.0 + MAX_STEP))
     return float(min(max(guess, 1e-3), 0.99))
-

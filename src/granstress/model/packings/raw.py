@@ -205,9 +205,7 @@ class _Prefixed:
         return self.rest.read(n)
 
 
-def read_text(
-    path: str | os.PathLike[str], memory_factor: float = TEXT_MEMORY_FACTOR
-) -> str:
+def read_text(path: str | os.PathLike[str], memory_factor: float = TEXT_MEMORY_FACTOR) -> str:
     """The text of a file, gunzipped when it is gzip-compressed, read in bounded chunks.
 
     At most :func:`input_limit` bytes of text are read (a gzip bomb, ``/dev/zero``
@@ -257,9 +255,7 @@ def read_text(
             nonlocal checked
             nul = chunk.find(b"\0")
             if nul >= 0:
-                raise InputError(
-                    "file", f"not a text file (a NUL byte at offset {len(buf) + nul})"
-                )
+                raise InputError("file", f"not a text file (a NUL byte at offset {len(buf) + nul})")
             buf.extend(chunk)
             if len(buf) > limit:
                 raise _limit_error(limit, compressed)

@@ -302,14 +302,12 @@ def _scale(c: dict[str, np.ndarray]) -> float:
     return float(np.mean(c["f"])) if len(c["f"]) else 0.0
 
 
-
 def _max_stiffness(system: SoftDisks, c: dict[str, np.ndarray]) -> float:
     """Largest normal stiffness d f / d r over the contacts (a bound on the spectrum)."""
     if len(c["f"]) == 0:
         return 1.0
     u2 = (system.alpha - 1.0) * c["ov"] ** (system.alpha - 2.0) / c["s"] ** 2
     return float(np.max(u2))
-
 
 
 def roundoff_floor(system: SoftDisks, x: np.ndarray) -> float:

@@ -266,8 +266,20 @@ def compute(sec: Section, st: Settings) -> None:
         Table(
             "Jammed disk packings: bulk and shear moduli (G with and without the prestress)",
             ["law", "p", "seed", "N", "Delta z", "B", "G", "G (no prestress)", "G/B"],
-            [[r.law, r.pressure, r.seed, r.grains, r.delta_z, r.bulk, r.shear,
-              r.shear_no_prestress, r.shear / r.bulk] for r in rows],  # fmt: skip
+            [
+                [
+                    r.law,
+                    r.pressure,
+                    r.seed,
+                    r.grains,
+                    r.delta_z,
+                    r.bulk,
+                    r.shear,
+                    r.shear_no_prestress,
+                    r.shear / r.bulk,
+                ]
+                for r in rows
+            ],  # fmt: skip
             key="moduli",
         )
     )
@@ -277,8 +289,10 @@ def compute(sec: Section, st: Settings) -> None:
         Table(
             "Power-law exponents (least squares in log-log, standard errors), no prestress",
             ["law", "quantity", "exponent", "error", "expected", "packings"],
-            [[f["law"], f["quantity"], f["exponent"], f["error"], f["expected"],
-              f["packings"]] for f in fits],  # fmt: skip
+            [
+                [f["law"], f["quantity"], f["exponent"], f["error"], f["expected"], f["packings"]]
+                for f in fits
+            ],  # fmt: skip
             key="exponents",
         )
     )
@@ -317,8 +331,18 @@ def compute(sec: Section, st: Settings) -> None:
             "with stiffnesses scattered by a factor 10: the difference (relative to the "
             "response) and its part in the local self-stresses",
             ["law", "p", "seed", "Delta z", "local self-stresses", "difference", "local part"],
-            [[r["law"], r["pressure"], r["seed"], r["delta_z"], r["local_self_stresses"],
-              r["difference"], r["local_part"]] for r in sens],  # fmt: skip
+            [
+                [
+                    r["law"],
+                    r["pressure"],
+                    r["seed"],
+                    r["delta_z"],
+                    r["local_self_stresses"],
+                    r["difference"],
+                    r["local_part"],
+                ]
+                for r in sens
+            ],  # fmt: skip
             key="law_sensitivity",
         )
     )
