@@ -394,7 +394,9 @@ def run(
                 finished = set()
             for fut in finished:
                 try:
-                    row = fut.result()
+                    # bounded: a result held by a worker that died is rescheduled by the
+                    # client and would be waited for forever when no worker is left
+                    row = fut.result(timeout=WORKER_WAIT)
                 except Exception:  # noqa: BLE001 - a dead worker: retried by a rerun
                     lost += 1
                     continue
