@@ -72,7 +72,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from granstress.core.errors import AnalysisError, InputError
-from granstress.core.linalg import RANK_RTOL, RankDecision, decide_rank, sparse_lu, sym_basis
+from granstress.core.linalg import (
+    RANK_RTOL,
+    RankDecision,
+    decide_rank,
+    smallest_eigenvalues,
+    sparse_lu,
+    sym_basis,
+)
 from granstress.model.array import GEOMETRY_RTOL, PeriodicArray
 from granstress.model.compliance import contact_stiffness, law_forces
 from granstress.model.inputs import ArrayLike, as_array
@@ -260,29 +267,9 @@ class ElasticSystem:
     def _smallest(self, cut: float) -> np.ndarray:
         """Smallest-magnitude eigenvalues of ``H_r`` by shift-invert Lanczos about 0
         (with :meth:`lu`), in growing blocks until one has magnitude above ``cut``."""
-        from scipy.sparse.linalg import LinearOperator, eigsh
-
-        A = self.pinned
-        n = A.shape[0]
-        lu = self.lu()
-        op = LinearOperator((n, n), matvec=lu.solve, dtype=float)
-        k = SPARSE_MODES
-        rng = np.random.default_rng(0)
-        while True:
-            k = min(k, n - 1)
-            lam = eigsh(
-                A,
-                k=k,
-                sigma=0.0,
-                OPinv=op,
-                which="LM",
-                return_eigenvectors=False,
-                v0=rng.standard_normal(n),
-                tol=SPARSE_MODES_RTOL,
-            )
-            if np.any(np.abs(lam) > cut) or k >= n - 1:
-                return np.sort(lam)
-            k *= 2
+        return smallest_eigenvalues(
+            self.pinned, self.lu().solve, cut, block=SPARSE_MODES, rtol=SPARSE_MODES_RTOL
+        )
 
     def solve(self, loads: np.ndarray) -> np.ndarray:
         """Displacements ``u`` with ``H u = loads`` for balanced loads.

@@ -92,7 +92,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from granstress.core.errors import AnalysisError, InputError
-from granstress.core.linalg import RankDecision, decide_rank, sparse_lu
+from granstress.core.linalg import RankDecision, decide_rank, smallest_eigenvalues, sparse_lu
 from granstress.model.compliance import contact_stiffness
 from granstress.transmission.loads import Load
 from granstress.transmission.slab import Slab
@@ -412,27 +412,10 @@ def stiffness_modes(
     if n <= DENSE_MODES_LIMIT:
         lam = np.linalg.eigvalsh(K.toarray())
     else:
-        from scipy.sparse.linalg import LinearOperator, eigsh
-
         lu = _lu(K, top) if lu is None else lu
-        op = LinearOperator((n, n), matvec=lu.solve, dtype=float)
-        k = SPARSE_MODES
-        rng = np.random.default_rng(0)
-        while True:
-            k = min(k, n - 1)
-            lam = eigsh(
-                K,
-                k=k,
-                sigma=0.0,
-                OPinv=op,
-                which="LM",
-                return_eigenvectors=False,
-                v0=rng.standard_normal(n),
-                tol=SPARSE_MODES_RTOL,
-            )
-            if np.any(np.abs(lam) > rtol * top) or k >= n - 1:
-                break
-            k *= 2
+        lam = smallest_eigenvalues(
+            K, lu.solve, rtol * top, block=SPARSE_MODES, rtol=SPARSE_MODES_RTOL
+        )
     rel = lam / top if top > 0 else np.zeros_like(lam)
     unstable = int(np.count_nonzero(rel < -rtol))
     mags = np.sort(np.abs(rel))[::-1]

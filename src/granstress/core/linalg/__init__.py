@@ -44,6 +44,7 @@ from granstress.core.linalg.sparselu import (
     PermutedLU,
     nested_dissection,
     norm_estimate,
+    smallest_eigenvalues,
     sparse_lu,
 )
 from granstress.core.linalg.sparsenull import (
@@ -54,6 +55,7 @@ from granstress.core.linalg.sparsenull import (
 from granstress.core.linalg.tensors import from_mandel, sym_basis, to_mandel
 
 __all__ = [
+    "smallest_eigenvalues",
     "DENSE_BORDER_LIMIT",
     "NULL_RESIDUAL_RTOL",
     "RANK_RTOL",

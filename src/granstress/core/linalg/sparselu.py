@@ -3,7 +3,10 @@ a norm estimate, and the perturbation that lets a singular matrix factorise."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+import scipy.sparse as sp
 
 
 def _orthonormal(X: np.ndarray) -> np.ndarray:
@@ -187,3 +190,47 @@ def sparse_lu(F, scale: float = 1.0, seed: int = 0, perm: np.ndarray | None = No
     n = F.shape[0]
     d = 1e-13 * max(scale, 1.0) * (1.0 + rng.random(n))
     return wrap(splu((G + sp.diags_array(d)).tocsc(), permc_spec=spec))
+
+
+def smallest_eigenvalues(
+    A: sp.spmatrix, solve: Callable[[np.ndarray], np.ndarray], cut: float, block: int = 8,
+    rtol: float = 1e-8,
+) -> np.ndarray:  # fmt: skip
+    """Smallest-magnitude eigenvalues of a symmetric sparse ``A``, sorted.
+
+    Shift-invert Lanczos about 0 with the given solve of ``A`` (a sparse LU's), in
+    blocks of ``block`` that double until one eigenvalue has magnitude above ``cut``
+    (so every eigenvalue below ``cut`` is found) or all but one are computed.
+
+    Parameters
+    ----------
+    A : scipy.sparse matrix
+        Symmetric, ``n x n``.
+    solve : callable
+        ``x = A^{-1} b`` (the LU of ``A``, or of ``A`` slightly shifted).
+    cut : float
+        The magnitude that one eigenvalue of the block must exceed.
+    block : int
+        Eigenvalues of the first block.
+    rtol : float
+        Relative accuracy of the eigenvalues (``eigsh``'s ``tol``).
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    from scipy.sparse.linalg import LinearOperator, eigsh
+
+    n = A.shape[0]
+    op = LinearOperator((n, n), matvec=solve, dtype=float)
+    rng = np.random.default_rng(0)
+    k = block
+    while True:
+        k = min(k, n - 1)
+        lam = eigsh(
+            A, k=k, sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False,
+            v0=rng.standard_normal(n), tol=rtol,
+        )  # fmt: skip
+        if np.any(np.abs(lam) > cut) or k >= n - 1:
+            return np.sort(lam)
+        k *= 2
