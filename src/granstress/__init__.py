@@ -22,7 +22,6 @@ starts without loading numpy first and can handle an interrupt during start-up):
 Every name of :data:`__all__` is public; so are the ``__all__`` of every subpackage.
 """
 
-import importlib
 import os
 
 #: Public name -> ``"module"`` (the same name there) or ``"module:name"``.
@@ -74,15 +73,6 @@ __all__ = sorted(_EXPORTS)
 __version__ = "0.1.0"
 
 
-def __getattr__(name: str):  # noqa: ANN202 (no typing import at start-up)
-    target = _EXPORTS.get(name)
-    if target is None:
-        raise AttributeError(f"module 'granstress' has no attribute {name!r}")
-    module, _, attr = target.partition(":")
-    value = getattr(importlib.import_module(module), attr or name)
-    globals()[name] = value
-    return value
+from granstress.core.lazy import lazy_attributes  # noqa: E402
 
-
-def __dir__():  # noqa: ANN202
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__ = lazy_attributes(globals(), _EXPORTS)

@@ -46,17 +46,6 @@ _LAZY = {k: v for k, v in _LAZY.items() if _present(v.partition(":")[0])}
 __all__ = ["PeriodicAnalysis", "analyze", *_LAZY]
 
 
-def __getattr__(name: str):  # noqa: ANN202 (PEP 562: imported on first use)
-    target = _LAZY.get(name)
-    if target is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
+from granstress.core.lazy import lazy_attributes  # noqa: E402
 
-    module, _, attr = target.partition(":")
-    value = getattr(importlib.import_module(module), attr or name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():  # noqa: ANN202
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_attributes(globals(), _LAZY)
